@@ -1,0 +1,51 @@
+# Two set-up commands on a fresh machine: `make shots` and `make test`.
+# Both create the virtual environment if needed, install requirements.txt, and make sure the Debian
+# packages the GL paths need are present (installed with apt when run as root, else named and refused).
+
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+# Mesa's EGL + DRI (llvmpipe), OSMesa, and Xvfb for the window tests.
+SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 xvfb xauth
+# Not every Mesa release still ships OSMesa (Mesa 25.1 removed it): that one may be missing.
+OPTIONAL_PACKAGES := libosmesa6
+
+.PHONY: shots test bench sysdeps venv clean
+
+shots: sysdeps venv
+	$(PY) -m app shots -o out
+
+test: sysdeps venv
+	$(PY) -m pytest -q
+
+bench: sysdeps venv
+	$(PY) -m app bench -o out/bench
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: requirements.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.txt
+	touch $@
+
+sysdeps:
+	@missing=""; \
+	for p in $(SYSTEM_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "installing Debian packages:$$missing"; \
+	  DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || exit 1; \
+	  for p in $$missing; do \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$p >/dev/null \
+	      || case " $(OPTIONAL_PACKAGES) " in *" $$p "*) echo "note: $$p is not available here; OSMesa tests will be skipped";; \
+	         *) echo "error: apt-get could not install $$p"; exit 1;; esac; \
+	  done; \
+	else \
+	  echo "error: missing Debian packages:$$missing (install them: sudo apt-get install$$missing)"; exit 1; \
+	fi
+
+clean:
+	rm -rf out test-results .pytest_cache

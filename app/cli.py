@@ -1,0 +1,212 @@
+"""`python -m app COMMAND`: the command line.
+
+Exit codes: 0 success; 1 a check or comparison failed (or, for shots, some scene failed); 2 bad input
+(scene file, arguments, output path); 3 no usable OpenGL context. Errors are one line on stderr, never a
+traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENE_DIR = ROOT / "assets" / "scenes"
+# Modules that add their own subcommands through register(subparsers).
+COMMAND_MODULES = ()
+
+
+class UsageError(Exception):
+    """Bad arguments or an unwritable output path (exit 2)."""
+
+
+def add_context_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto",
+                   help="headless GL: EGL, OSMesa, or the first that works (default auto)")
+    p.add_argument("--device", default="auto",
+                   help="EGL device: auto, software (Mesa llvmpipe, reproducible) or an index")
+
+
+def add_size_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--width", type=_positive, help="override [target] width")
+    p.add_argument("--height", type=_positive, help="override [target] height")
+
+
+def _positive(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if not 1 <= v <= 16384:
+        raise argparse.ArgumentTypeError(f"must be in 1..16384, got {v}")
+    return v
+
+
+def sized(scene, args):
+    """The scene at the size the command line asks for, if it asks."""
+    w, h = getattr(args, "width", None), getattr(args, "height", None)
+    if w is None and h is None:
+        return scene
+    return scene.with_size(w or scene.target.width, h or scene.target.height)
+
+
+def open_context(args):
+    from .contexts import create_context
+    return create_context(backend=args.backend, device=args.device)
+
+
+def check_output_dir(path: Path) -> None:
+    """Refuse early (before any rendering) an output folder that cannot be written."""
+    folder = path if path.is_dir() else path.parent
+    if not folder.exists():
+        raise UsageError(f"{path}: output folder {folder} does not exist")
+    if not folder.is_dir():
+        raise UsageError(f"{path}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(f"{path}: output folder {folder} is not writable")
+
+
+def warn(scene, args) -> None:
+    """The lecture's caveats for this scene on stderr; never changes the exit code."""
+    if getattr(args, "quiet", False):
+        return
+    try:
+        from .diagnostics import diagnose
+    except ImportError:
+        return
+    for d in diagnose(scene):
+        print(f"warning: {scene.path}: {d}", file=sys.stderr)
+
+
+# --- render / shots ---------------------------------------------------------------------------------
+
+def cmd_render(args) -> int:
+    from .images import write_png
+    from .renderer import Renderer
+    from .scene import load_scene
+
+    out = Path(args.output)
+    scene = sized(load_scene(args.scene), args)
+    check_output_dir(out)
+    warn(scene, args)
+    ctx = open_context(args)
+    img = Renderer(ctx).render(scene, upload=args.upload)
+    write_png(out, img)
+    print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]})")
+    return 0
+
+
+def scene_files(paths) -> list:
+    if paths:
+        return [Path(p) for p in paths]
+    return sorted(SCENE_DIR.rglob("*.toml"))
+
+
+def output_name(scene_path: Path, out_dir: Path) -> Path:
+    """out_dir/<path below assets/scenes>.png, so hard/… scenes keep their folder."""
+    try:
+        rel = scene_path.resolve().relative_to(SCENE_DIR)
+    except ValueError:
+        rel = Path(scene_path.name)
+    return out_dir / rel.with_suffix(".png")
+
+
+def cmd_shots(args) -> int:
+    from .images import write_png
+    from .renderer import Renderer
+    from .scene import SceneError, load_scene
+
+    out_dir = Path(args.output)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"{out_dir}: cannot create output folder ({e.strerror})") from None
+    check_output_dir(out_dir)
+    files = scene_files(args.scenes)
+    if not files:
+        raise UsageError(f"no scene files found in {SCENE_DIR}")
+    ctx = open_context(args)
+    renderer = Renderer(ctx)
+    failed = 0
+    for i, path in enumerate(files, 1):
+        tag = f"[{i}/{len(files)}]"
+        try:
+            scene = sized(load_scene(path), args)
+            warn(scene, args)
+            target = output_name(path, out_dir)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            t0 = time.perf_counter()
+            img = renderer.render(scene, upload=args.upload)
+            ms = (time.perf_counter() - t0) * 1e3
+            write_png(target, img)
+            print(f"{tag} {path} -> {target} ({ms:.1f} ms)", flush=True)
+        except SceneError as e:
+            failed += 1
+            print(f"{tag} error: {e}", file=sys.stderr, flush=True)
+        except OSError as e:
+            failed += 1
+            print(f"{tag} error: {path}: cannot write output ({e.strerror})", file=sys.stderr, flush=True)
+    print(f"{len(files) - failed} of {len(files)} scenes rendered to {out_dir}")
+    return 1 if failed else 0
+
+
+# --- parser -----------------------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m app",
+                                description="Direct3D 9 fixed-function lighting on OpenGL: render scene "
+                                            "files, check them against a NumPy reference, diff images.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    r = sub.add_parser("render", help="render one scene to a PNG", description="Render one scene file "
+                       "headless to an 8-bit RGBA PNG (top row first), written atomically.")
+    r.add_argument("scene", help="scene file (.toml)")
+    r.add_argument("-o", "--output", required=True, help="output PNG")
+    add_context_args(r)
+    add_size_args(r)
+    r.add_argument("--upload", choices=("up", "static"), default="up",
+                   help="per-draw upload like DrawIndexedPrimitiveUP (default) or static buffers")
+    r.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
+    r.set_defaults(func=cmd_render)
+
+    s = sub.add_parser("shots", help="render many scenes (default: all of assets/scenes) to a folder",
+                       description="Render scenes with one GL context; a bad scene is reported and "
+                                   "skipped, and the exit code is 1 if any failed.")
+    s.add_argument("scenes", nargs="*", help="scene files (default: assets/scenes/**/*.toml)")
+    s.add_argument("-o", "--output", default="out", help="output folder (default out/)")
+    add_context_args(s)
+    add_size_args(s)
+    s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
+    s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
+    s.set_defaults(func=cmd_shots)
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    from .contexts import ContextError
+    from .scene import SceneError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (SceneError, UsageError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ContextError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 3
+    except OSError as e:
+        print(f"error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130

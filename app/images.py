@@ -1,0 +1,37 @@
+"""PNG in and out. Every file is written atomically (temporary file in the same folder, then rename),
+so a crash or a bad input never leaves a half-written image where a good one is expected."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+
+def write_png(path, rgba: np.ndarray) -> Path:
+    """Write an (H, W, 4) uint8 RGBA array, first row = top of the image."""
+    path = Path(path)
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    if rgba.ndim != 3 or rgba.shape[2] not in (3, 4):
+        raise ValueError(f"expected an (H, W, 4) image, got shape {rgba.shape}")
+    mode = "RGBA" if rgba.shape[2] == 4 else "RGB"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            Image.fromarray(rgba, mode).save(f, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def read_png(path) -> np.ndarray:
+    """Read any image Pillow knows as (H, W, 4) uint8 RGBA."""
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGBA"), dtype=np.uint8).copy()

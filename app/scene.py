@@ -1,0 +1,609 @@
+"""Scene files (TOML, ../shared/spec/scene-format.md) to validated scene objects.
+
+The loader is the only place that knows about TOML. It checks every key against the contract and the
+spec's validation list and raises SceneError with one line naming the file, the table and the key, so the
+renderers can trust what they are given and never see a NaN they did not make themselves.
+"""
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from . import d3d
+from .d3d import FVF, Light, LightSlot, Material, RenderState
+
+
+class SceneError(Exception):
+    """Bad scene input: one line naming file, table and key, and what is allowed."""
+
+    def __init__(self, file, table: str, key: Optional[str], message: str):
+        self.file, self.table, self.key, self.message = str(file), table, key, message
+        where = f"[{table}]" if table else "(top level)"
+        if key:
+            where += f" {key}"
+        super().__init__(f"{file}: {where}: {message}")
+
+
+@dataclass(frozen=True)
+class Target:
+    width: int = 640
+    height: int = 480
+    clear: int = 0xFF000000
+    clear_z: float = 1.0
+
+
+@dataclass(frozen=True)
+class Camera:
+    """D3DXMatrixLookAtLH + D3DXMatrixPerspectiveFovLH; the aspect comes from the target size."""
+    eye: tuple
+    at: tuple
+    up: tuple = (0.0, 1.0, 0.0)
+    fov_y: float = 45.0
+    near: float = 1.0
+    far: float = 1000.0
+
+    def view(self) -> np.ndarray:
+        return d3d.look_at_lh(self.eye, self.at, self.up)
+
+    def projection(self, width: int, height: int) -> np.ndarray:
+        return d3d.perspective_fov_lh(math.radians(self.fov_y), width / height, self.near, self.far)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One DrawIndexedPrimitiveUP (indices given) or DrawPrimitiveUP call, with its state in force."""
+    primitive: str
+    fvf: FVF
+    vertices: np.ndarray            # structured array of fvf.dtype: the user-memory vertex stream
+    indices: Optional[np.ndarray]   # uint16, or None for DrawPrimitiveUP
+    world: np.ndarray               # float64 4x4 in force for this draw
+    render_state: RenderState
+    where: str = "draw"             # table name for messages (e.g. "draw[2]", "block[0]")
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.vertices)
+
+    @property
+    def index_count(self) -> int:
+        return len(self.vertices) if self.indices is None else len(self.indices)
+
+    @property
+    def triangle_count(self) -> int:
+        n = self.index_count
+        return n // 3 if self.primitive == "trianglelist" else max(n - 2, 0)
+
+    def triangles(self) -> np.ndarray:
+        """(T, 3) vertex indices per triangle, first vertex = D3D9's flat-shading provoking vertex."""
+        idx = np.arange(self.vertex_count) if self.indices is None else self.indices.astype(np.int64)
+        t = self.triangle_count
+        if self.primitive == "trianglelist":
+            return idx[: 3 * t].reshape(t, 3)
+        i = np.arange(t)
+        if self.primitive == "trianglestrip":
+            # Odd triangles swap their last two vertices so every triangle keeps the strip's winding,
+            # and the provoking vertex stays vertex i (GL and D3D agree on this order).
+            a, b, c = idx[i], idx[i + 1], idx[i + 2]
+            odd = (i % 2) == 1
+            b2, c2 = np.where(odd, c, b), np.where(odd, b, c)
+            return np.stack([a, b2, c2], axis=1)
+        # trianglefan: triangle i is (i+1, i+2, 0) in provoking-first order, same winding as (0, i+1, i+2)
+        return np.stack([idx[i + 1], idx[i + 2], np.full(t, idx[0])], axis=1)
+
+
+@dataclass(frozen=True)
+class HeightFieldSpec:
+    kind: str = "flat"
+    height: float = 0.0
+    amplitude: float = 0.0
+    wavelength: tuple = (512.0, 384.0)
+    phase: tuple = (0.0, 0.0)
+    image: Optional[Path] = None
+    spacing: float = 32.0
+    scale: float = 255.0
+    origin: tuple = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Block:
+    """One grid block of the lab exercise: cells x cells quads sampled from the shared height field."""
+    cells: int
+    cell_width: float
+    origin: tuple
+    diffuse: Optional[int]
+    gradient: Optional[tuple]       # (low D3DCOLOR, high D3DCOLOR) over the height field's range
+    render_state: RenderState
+    world: np.ndarray
+    where: str = "block"
+
+
+@dataclass(frozen=True)
+class Scene:
+    path: Path
+    target: Target
+    world: np.ndarray
+    view: np.ndarray
+    projection: np.ndarray
+    camera: Optional[Camera]
+    render_state: RenderState
+    material: Material
+    lights: tuple                   # LightSlot, sorted by index
+    items: tuple                    # Draw and Block, in file order
+    heightfield: Optional[HeightFieldSpec]
+
+    @property
+    def enabled_lights(self) -> list:
+        return [s for s in self.lights if s.enabled]
+
+    def with_size(self, width: int, height: int) -> "Scene":
+        """The same frame at another back-buffer size (a camera's aspect follows the size)."""
+        target = replace(self.target, width=int(width), height=int(height))
+        proj = self.camera.projection(width, height) if self.camera else self.projection
+        return replace(self, target=target, projection=proj)
+
+
+# --- loading -----------------------------------------------------------------------------------------
+
+_TOP_KEYS = {"target", "transform", "camera", "render_state", "material", "light", "draw",
+             "heightfield", "block"}
+_LIGHT_FIELDS = ("type", "diffuse", "specular", "ambient", "position", "direction", "range", "falloff",
+                 "attenuation0", "attenuation1", "attenuation2", "theta", "phi")
+_ORDER_RE = re.compile(r"^\s*\[\[\s*(draw|block)\s*\]\]", re.MULTILINE)
+
+
+def load_scene(path) -> Scene:
+    """Read and validate a scene file; any problem is a SceneError naming file, table and key."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SceneError(path, "", None, "file not found") from None
+    except IsADirectoryError:
+        raise SceneError(path, "", None, "is a directory, not a scene file") from None
+    except PermissionError:
+        raise SceneError(path, "", None, "permission denied") from None
+    except UnicodeDecodeError as e:
+        raise SceneError(path, "", None, f"not UTF-8 text ({e.reason} at byte {e.start})") from None
+    except OSError as e:
+        raise SceneError(path, "", None, f"cannot read: {e.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(path, "", None, f"malformed TOML: {e}") from None
+    order = _ORDER_RE.findall(text)
+    return parse_scene(data, path, order=order)
+
+
+def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
+    """Validate an already-parsed TOML table. `order` lists "draw"/"block" in file order."""
+    path = Path(path)
+    r = _Reader(path)
+    if not isinstance(data, dict):
+        raise SceneError(path, "", None, "a scene must be a TOML table")
+    r.no_unknown(data, _TOP_KEYS, "")
+
+    target = _target(r, r.table(data, "target", ""))
+    transform = r.table(data, "transform", "")
+    r.no_unknown(transform, {"world", "view", "projection"}, "transform")
+    world = r.matrix(transform, "world", "transform")
+    cam_t = data.get("camera")
+    camera = None
+    if cam_t is not None:
+        for k in ("view", "projection"):
+            if k in transform:
+                raise SceneError(path, "transform", k,
+                                 "give either [camera] or transform.view/projection, not both")
+        camera = _camera(r, r.table(data, "camera", ""))
+        view, projection = camera.view(), camera.projection(target.width, target.height)
+    else:
+        view, projection = r.matrix(transform, "view", "transform"), r.matrix(transform, "projection", "transform")
+
+    state = _render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
+    material = _material(r, r.table(data, "material", ""))
+    lights = _lights(r, r.array_of_tables(data, "light", ""))
+
+    heightfield = None
+    if "heightfield" in data:
+        heightfield = _heightfield(r, r.table(data, "heightfield", ""))
+
+    draws = [_draw(r, t, i, world, state) for i, t in enumerate(r.array_of_tables(data, "draw", ""))]
+    blocks = [_block(r, t, i, world, state) for i, t in enumerate(r.array_of_tables(data, "block", ""))]
+    if blocks and heightfield is None:
+        raise SceneError(path, "heightfield", None, "required when the scene has [[block]] tables")
+
+    items = []
+    if order and sorted(order) == sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
+        it = {"draw": iter(draws), "block": iter(blocks)}
+        items = [next(it[kind]) for kind in order]
+    else:
+        items = draws + blocks
+    return Scene(path=path, target=target, world=world, view=view, projection=projection, camera=camera,
+                 render_state=state, material=material, lights=tuple(lights), items=tuple(items),
+                 heightfield=heightfield)
+
+
+class _Reader:
+    """Typed access to TOML values with messages that name file, table and key."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def err(self, table, key, msg):
+        return SceneError(self.path, table, key, msg)
+
+    def no_unknown(self, t: dict, allowed, table):
+        for k in t:
+            if k not in allowed:
+                raise self.err(table, k, f"unknown key; allowed: {', '.join(sorted(allowed))}")
+
+    def table(self, t, key, table) -> dict:
+        v = t.get(key, {})
+        if not isinstance(v, dict):
+            raise self.err(table, key, f"must be a table, got {_tname(v)}")
+        return v
+
+    def array_of_tables(self, t, key, table) -> list:
+        v = t.get(key, [])
+        if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
+            raise self.err(table, key, f"must be an array of tables ([[{key}]]), got {_tname(v)}")
+        return v
+
+    def number(self, t, key, table, default=None, *, lo=None, hi=None, lo_open=False, required=False):
+        if key not in t:
+            if required:
+                raise self.err(table, key, "required")
+            return default
+        v = t[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.err(table, key, f"must be a number, got {_tname(v)}")
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.err(table, key, f"must be a finite number, got {v}")
+        if abs(v) > d3d.FLT_MAX:
+            raise self.err(table, key, f"must fit a 32-bit float (|x| <= {d3d.FLT_MAX:.6g}), got {v:g}")
+        if lo is not None and (v <= lo if lo_open else v < lo):
+            raise self.err(table, key, f"must be {'>' if lo_open else '>='} {lo:g}, got {v:g}")
+        if hi is not None and v > hi:
+            raise self.err(table, key, f"must be <= {hi:g}, got {v:g}")
+        return v
+
+    def integer(self, t, key, table, default=None, *, lo=None, hi=None):
+        if key not in t:
+            return default
+        v = t[key]
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.err(table, key, f"must be an integer, got {_tname(v)}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise self.err(table, key, f"must be an integer in {lo}..{hi}, got {v}")
+        return v
+
+    def boolean(self, t, key, table, default):
+        if key not in t:
+            return default
+        v = t[key]
+        if not isinstance(v, bool):
+            raise self.err(table, key, f"must be true or false, got {_tname(v)}")
+        return v
+
+    def choice(self, t, key, table, choices, default):
+        if key not in t:
+            return default
+        v = t[key]
+        if not isinstance(v, str) or v.lower() not in choices:
+            raise self.err(table, key, f"must be one of {', '.join(repr(c) for c in choices)}, got {v!r}")
+        return v.lower()
+
+    def color(self, t, key, table, default=None, required=False):
+        """A D3DCOLOR: an integer 0..0xFFFFFFFF, written as hex."""
+        if key not in t:
+            if required:
+                raise self.err(table, key, "required")
+            return default
+        v = t[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 0xFFFFFFFF:
+            raise self.err(table, key, f"must be a D3DCOLOR integer 0x00000000..0xFFFFFFFF, got {v!r}")
+        return v
+
+    def vector(self, t, key, table, n, default=None, required=False) -> Optional[tuple]:
+        if key not in t:
+            if required:
+                raise self.err(table, key, "required")
+            return default
+        v = t[key]
+        if not isinstance(v, list) or len(v) != n:
+            raise self.err(table, key, f"must be an array of {n} numbers, got {_short(v)}")
+        out = []
+        for i, x in enumerate(v):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise self.err(table, f"{key}[{i}]", f"must be a number, got {_tname(x)}")
+            x = float(x)
+            if not math.isfinite(x) or abs(x) > d3d.FLT_MAX:
+                raise self.err(table, f"{key}[{i}]", f"must be a finite 32-bit float, got {x:g}")
+            out.append(x)
+        return tuple(out)
+
+    def matrix(self, t, key, table) -> np.ndarray:
+        if key not in t:
+            return np.identity(4)
+        v = t[key]
+        if not (isinstance(v, list) and len(v) == 4 and all(isinstance(r, list) and len(r) == 4 for r in v)):
+            raise self.err(table, key, "must be 4 rows of 4 numbers (D3DMATRIX order, translation in row 4)")
+        rows = [self.vector({key: row}, key, table, 4) for row in v]
+        return np.array(rows, dtype=np.float64)
+
+    def array(self, t, key, table, n_per, required=False):
+        """An array of n_per-vectors as float64 (N, n_per)."""
+        if key not in t:
+            if required:
+                raise self.err(table, key, "required")
+            return None
+        v = t[key]
+        if not isinstance(v, list):
+            raise self.err(table, key, f"must be an array of [{', '.join(['x'] * n_per)}] arrays")
+        try:
+            a = np.array(v, dtype=np.float64)
+            ok = a.ndim == 2 and a.shape[1] == n_per and all(
+                not isinstance(x, bool) for row in v for x in row)
+        except (ValueError, TypeError):
+            ok = False
+        if not ok or (len(v) == 0):
+            if len(v) == 0:
+                raise self.err(table, key, "must not be empty")
+            raise self.err(table, key, f"must be an array of arrays of {n_per} numbers")
+        bad = ~np.isfinite(a) | (np.abs(a) > d3d.FLT_MAX)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise self.err(table, f"{key}[{i}][{j}]", f"must be a finite 32-bit float, got {a[i, j]:g}")
+        return a
+
+    def int_array(self, t, key, table, lo, hi, what):
+        v = t[key]
+        if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
+            raise self.err(table, key, f"must be an array of integers ({what})")
+        a = np.array(v, dtype=np.int64)
+        bad = (a < lo) | (a > hi)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise self.err(table, f"{key}[{i}]", f"must be in {lo}..{hi} ({what}), got {v[i]}")
+        return a
+
+
+def _tname(v) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a float", str: "a string", list: "an array",
+            dict: "a table"}.get(type(v), type(v).__name__)
+
+
+def _short(v) -> str:
+    s = repr(v)
+    return s if len(s) <= 40 else s[:37] + "..."
+
+
+def _target(r: _Reader, t: dict) -> Target:
+    r.no_unknown(t, {"width", "height", "clear", "clear_z"}, "target")
+    return Target(width=r.integer(t, "width", "target", 640, lo=1, hi=16384),
+                  height=r.integer(t, "height", "target", 480, lo=1, hi=16384),
+                  clear=r.color(t, "clear", "target", 0xFF000000),
+                  clear_z=r.number(t, "clear_z", "target", 1.0, lo=0.0, hi=1.0))
+
+
+def _camera(r: _Reader, t: dict) -> Camera:
+    tb = "camera"
+    r.no_unknown(t, {"eye", "at", "up", "fov_y", "near", "far"}, tb)
+    eye = r.vector(t, "eye", tb, 3, required=True)
+    at = r.vector(t, "at", tb, 3, required=True)
+    up = r.vector(t, "up", tb, 3, (0.0, 1.0, 0.0))
+    fov = r.number(t, "fov_y", tb, 45.0, lo=0.0, lo_open=True)
+    if fov >= 180.0:
+        raise r.err(tb, "fov_y", f"must be below 180 degrees, got {fov:g}")
+    near = r.number(t, "near", tb, 1.0, lo=0.0, lo_open=True)
+    far = r.number(t, "far", tb, 1000.0)
+    if not far > near:
+        raise r.err(tb, "far", f"must be greater than near ({near:g}), got {far:g}")
+    z = np.subtract(at, eye)
+    if not np.linalg.norm(z) > 0:
+        raise r.err(tb, "at", "must differ from eye")
+    if not np.linalg.norm(np.cross(up, z)) > 1e-12 * np.linalg.norm(z) * max(np.linalg.norm(up), 1e-300):
+        raise r.err(tb, "up", "must not be zero or parallel to the view direction (at - eye)")
+    return Camera(eye=eye, at=at, up=up, fov_y=fov, near=near, far=far)
+
+
+def _render_state(r: _Reader, t: dict, base: RenderState, tb: str) -> RenderState:
+    allowed = set(RenderState.__dataclass_fields__)
+    r.no_unknown(t, allowed, tb)
+    changes = {}
+    for k in t:
+        if k in d3d.RENDER_STATE_BOOLS:
+            changes[k] = r.boolean(t, k, tb, None)
+        elif k in d3d.RENDER_STATE_COLORS:
+            changes[k] = r.color(t, k, tb)
+        else:
+            changes[k] = r.choice(t, k, tb, d3d.RENDER_STATE_CHOICES[k], None)
+    return base.updated(**changes)
+
+
+def _material(r: _Reader, t: dict) -> Material:
+    r.no_unknown(t, {"diffuse", "ambient", "specular", "emissive", "power"}, "material")
+    z = (0.0, 0.0, 0.0, 0.0)
+    return Material(diffuse=r.vector(t, "diffuse", "material", 4, z),
+                    ambient=r.vector(t, "ambient", "material", 4, z),
+                    specular=r.vector(t, "specular", "material", 4, z),
+                    emissive=r.vector(t, "emissive", "material", 4, z),
+                    power=r.number(t, "power", "material", 0.0))
+
+
+def _lights(r: _Reader, tables: list) -> list:
+    slots = {}
+    for i, t in enumerate(tables):
+        tb = f"light[{i}]"
+        r.no_unknown(t, {"index", *_LIGHT_FIELDS, "enabled"}, tb)
+        index = r.integer(t, "index", tb, i, lo=0, hi=0xFFFFFFFF)
+        if index in slots:
+            raise r.err(tb, "index", f"light index {index} is given twice")
+        enabled = r.boolean(t, "enabled", tb, True)
+        given = [k for k in _LIGHT_FIELDS if k in t]
+        if not given:
+            light = d3d.DEFAULT_LIGHT
+        elif "type" not in t:
+            raise r.err(tb, "type", f"required when light fields are given ({', '.join(given)}); "
+                                    "omit every field for D3D9's default light")
+        else:
+            light = _light(r, t, tb)
+        slots[index] = LightSlot(index=index, enabled=enabled, light=light)
+    enabled = [s for s in slots.values() if s.enabled]
+    if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:
+        raise r.err(f"light[{len(tables) - 1}]", "enabled",
+                    f"{len(enabled)} lights enabled; D3D9 hardware allows at most {d3d.MAX_ACTIVE_LIGHTS}")
+    return sorted(slots.values(), key=lambda s: s.index)
+
+
+def _light(r: _Reader, t: dict, tb: str) -> Light:
+    """A D3DLIGHT9 checked as strictly as D3D9's SetLight (D3DERR_INVALIDCALL), naming the field.
+
+    Fields left out are zero, as in a ZeroMemory'd D3DLIGHT9.
+    """
+    kind = r.choice(t, "type", tb, d3d.D3DLIGHTTYPES, None)
+    z4 = (0.0, 0.0, 0.0, 0.0)
+    num = lambda k, **kw: r.number(t, k, tb, 0.0, **kw)
+    light = Light(type=kind,
+                  diffuse=r.vector(t, "diffuse", tb, 4, z4), specular=r.vector(t, "specular", tb, 4, z4),
+                  ambient=r.vector(t, "ambient", tb, 4, z4),
+                  position=r.vector(t, "position", tb, 3, (0.0, 0.0, 0.0)),
+                  direction=r.vector(t, "direction", tb, 3, (0.0, 0.0, 0.0)),
+                  range=num("range", lo=0.0, hi=d3d.MAX_RANGE), falloff=num("falloff"),
+                  attenuation0=num("attenuation0", lo=0.0), attenuation1=num("attenuation1", lo=0.0),
+                  attenuation2=num("attenuation2", lo=0.0),
+                  theta=num("theta", lo=0.0), phi=num("phi", lo=0.0, hi=math.pi))
+    if kind in ("directional", "spot") and not np.linalg.norm(light.direction) > 0:
+        raise r.err(tb, "direction", f"a {kind} light needs a non-zero direction")
+    if kind in ("point", "spot"):
+        if light.attenuation0 == light.attenuation1 == light.attenuation2 == 0.0:
+            raise r.err(tb, "attenuation0",
+                        "attenuation0, attenuation1 and attenuation2 are all zero (1/0 at the light)")
+    if kind == "spot" and light.phi < light.theta:
+        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g}) for a spot light, got {light.phi:g}")
+    return light
+
+
+def _draw_state(r: _Reader, t: dict, tb: str, world, state):
+    w = r.matrix(t, "world", tb) if "world" in t else world
+    st = _render_state(r, r.table(t, "render_state", tb), state, f"{tb}.render_state")
+    return w, st
+
+
+def _draw(r: _Reader, t: dict, i: int, world, state) -> Draw:
+    tb = f"draw[{i}]"
+    r.no_unknown(t, {"primitive", "fvf", "positions", "normals", "diffuse", "specular", "indices", "world",
+                     "render_state"}, tb)
+    primitive = r.choice(t, "primitive", tb, d3d.PRIMITIVES, "trianglelist")
+    fvf_text = t.get("fvf", "xyz")
+    if not isinstance(fvf_text, str):
+        raise r.err(tb, "fvf", f"must be a string like \"xyz|normal|diffuse\", got {_tname(fvf_text)}")
+    parts = [p.strip().lower() for p in fvf_text.split("|")]
+    for p in parts:
+        if p not in d3d.FVF_PARTS:
+            raise r.err(tb, "fvf", f"unknown part {p!r}; allowed: {', '.join(d3d.FVF_PARTS)} joined by |")
+    if "xyz" not in parts:
+        raise r.err(tb, "fvf", "must include xyz (D3DFVF_XYZ)")
+    fvf = FVF.parse(fvf_text)
+
+    pos = r.array(t, "positions", tb, 3, required=True)
+    n = len(pos)
+    verts = np.zeros(n, dtype=fvf.dtype)
+    verts["position"] = pos
+    for key, has, col in (("normals", fvf.normal, None), ("diffuse", fvf.diffuse, "diffuse"),
+                          ("specular", fvf.specular, "specular")):
+        part = "normal" if key == "normals" else key
+        if has and key not in t:
+            raise r.err(tb, key, f"required: fvf has {part}")
+        if not has and key in t:
+            raise r.err(tb, key, f"given but fvf ({fvf_text}) has no {part}")
+        if not has:
+            continue
+        if key == "normals":
+            a = r.array(t, key, tb, 3)
+            if len(a) != n:
+                raise r.err(tb, key, f"has {len(a)} entries, positions has {n}")
+            verts["normal"] = a
+        else:
+            a = r.int_array(t, key, tb, 0, 0xFFFFFFFF, "D3DCOLOR values")
+            if len(a) != n:
+                raise r.err(tb, key, f"has {len(a)} entries, positions has {n}")
+            verts[col] = a.astype(np.uint32)
+
+    indices = None
+    if "indices" in t:
+        if n > d3d.MAX_INDEX16_VERTICES:
+            raise r.err(tb, "indices", f"{n} vertices cannot be addressed by 16-bit indices "
+                                       f"(at most {d3d.MAX_INDEX16_VERTICES})")
+        indices = r.int_array(t, "indices", tb, 0, n - 1, f"vertex indices of {n} vertices").astype(np.uint16)
+    count = n if indices is None else len(indices)
+    what = "indices" if indices is not None else "positions"
+    if primitive == "trianglelist" and count % 3:
+        raise r.err(tb, what, f"a trianglelist needs a multiple of 3 {'indices' if indices is not None else 'vertices'}, got {count}")
+    if count < 3:
+        raise r.err(tb, what, f"a {primitive} needs at least 3 vertices, got {count}")
+    w, st = _draw_state(r, t, tb, world, state)
+    return Draw(primitive=primitive, fvf=fvf, vertices=verts, indices=indices, world=w, render_state=st,
+                where=tb)
+
+
+def _block(r: _Reader, t: dict, i: int, world, state) -> Block:
+    tb = f"block[{i}]"
+    r.no_unknown(t, {"cells", "cell_width", "origin", "diffuse", "gradient", "world", "render_state"}, tb)
+    max_cells = int(math.isqrt(d3d.MAX_INDEX16_VERTICES)) - 1
+    cells = r.integer(t, "cells", tb, None, lo=1, hi=None)
+    if cells is None:
+        raise r.err(tb, "cells", "required (cells per side, e.g. 8, 16, 32 or 64)")
+    if cells > max_cells:
+        raise r.err(tb, "cells", f"{cells} cells give {(cells + 1) ** 2} vertices; 16-bit indices address at "
+                                 f"most {d3d.MAX_INDEX16_VERTICES} (cells <= {max_cells})")
+    cw = r.number(t, "cell_width", tb, 32.0, lo=0.0, lo_open=True)
+    origin = r.vector(t, "origin", tb, 3, (0.0, 0.0, 0.0))
+    diffuse = r.color(t, "diffuse", tb)
+    gradient = None
+    if "gradient" in t:
+        if diffuse is not None:
+            raise r.err(tb, "gradient", "give either diffuse or gradient, not both")
+        g = t["gradient"]
+        if not (isinstance(g, list) and len(g) == 2):
+            raise r.err(tb, "gradient", "must be [low D3DCOLOR, high D3DCOLOR]")
+        gradient = (r.color({"gradient[0]": g[0]}, "gradient[0]", tb), r.color({"gradient[1]": g[1]}, "gradient[1]", tb))
+    if diffuse is None and gradient is None:
+        diffuse = 0xFFFFFFFF
+    w, st = _draw_state(r, t, tb, world, state)
+    return Block(cells=cells, cell_width=cw, origin=origin, diffuse=diffuse, gradient=gradient,
+                 render_state=st, world=w, where=tb)
+
+
+def _heightfield(r: _Reader, t: dict) -> HeightFieldSpec:
+    tb = "heightfield"
+    kind = r.choice(t, "kind", tb, ("flat", "waves", "heightmap"), "flat")
+    keys = {"flat": {"kind", "height"},
+            "waves": {"kind", "height", "amplitude", "wavelength", "phase"},
+            "heightmap": {"kind", "height", "image", "spacing", "scale", "origin"}}[kind]
+    r.no_unknown(t, keys, tb)
+    spec = HeightFieldSpec(kind=kind, height=r.number(t, "height", tb, 0.0))
+    if kind == "waves":
+        wl = r.vector(t, "wavelength", tb, 2, (512.0, 384.0))
+        for j, w in enumerate(wl):
+            if not w > 0:
+                raise r.err(tb, f"wavelength[{j}]", f"must be > 0, got {w:g}")
+        spec = replace(spec, amplitude=r.number(t, "amplitude", tb, 64.0), wavelength=wl,
+                       phase=r.vector(t, "phase", tb, 2, (0.0, 0.0)))
+    elif kind == "heightmap":
+        img = t.get("image")
+        if not isinstance(img, str) or not img:
+            raise r.err(tb, "image", "required: a grayscale PNG path relative to the scene file")
+        p = (r.path.parent / img)
+        if not p.is_file():
+            raise r.err(tb, "image", f"no such image file: {p}")
+        spec = replace(spec, image=p, spacing=r.number(t, "spacing", tb, 32.0, lo=0.0, lo_open=True),
+                       scale=r.number(t, "scale", tb, 255.0),
+                       origin=r.vector(t, "origin", tb, 2, (0.0, 0.0)))
+    return spec

@@ -1,0 +1,35 @@
+// Fragment stage: D3D9's output merge of colour0 and colour1, or, for PERPIXEL, the same lighting
+// equation evaluated per fragment from interpolated view-space position and normal.
+// Prepended by app/variants.py: #version, the variant's #defines, then d3d9_lighting.glsl.
+
+#if SHADE_FLAT
+#define SHADE_QUALIFIER flat
+#else
+#define SHADE_QUALIFIER smooth
+#endif
+
+#if SHADE_PERPIXEL
+in vec3 v_view_position;
+in vec3 v_view_normal;
+in vec4 v_diffuse;
+in vec4 v_specular;
+#else
+SHADE_QUALIFIER in vec4 v_color0;
+SHADE_QUALIFIER in vec4 v_color1;
+#endif
+
+out vec4 frag_color;
+
+void main()
+{
+#if SHADE_PERPIXEL
+    vec4 color0, color1;
+    d3d_lighting(v_view_position, v_view_normal, v_diffuse, v_specular, color0, color1);
+#else
+    vec4 color0 = v_color0;
+    vec4 color1 = v_color1;
+#endif
+    // Specular is added after the diffuse, rgb only; alpha is colour0's.
+    vec3 rgb = color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0));
+    frag_color = vec4(clamp(rgb, 0.0, 1.0), color0.a);
+}

@@ -1,0 +1,56 @@
+"""Shared fixtures: one GL context per session, and golden-image checks (--update-goldens rewrites)."""
+from __future__ import annotations
+
+import pytest
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-goldens", action="store_true", default=False,
+                     help="rewrite assets/golden/*.png from the current renderer instead of comparing")
+
+
+@pytest.fixture(scope="session")
+def gl_context():
+    """One headless llvmpipe context for the whole run: creating one costs far more than a frame."""
+    from app.contexts import create_context
+    ctx = create_context(backend="egl", device="software")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(scope="session")
+def renderer(gl_context):
+    from app.renderer import Renderer
+    r = Renderer(gl_context)
+    yield r
+    r.release()
+
+
+class Golden:
+    """golden(scene_path): render the scene and compare it with its golden (fails with a report)."""
+
+    def __init__(self, renderer, store):
+        self.renderer, self.store = renderer, store
+
+    def with_store(self, store) -> "Golden":
+        return Golden(self.renderer, store)
+
+    def render(self, scene_path):
+        from app.scene import load_scene
+        return self.renderer.render(load_scene(scene_path))
+
+    def check_image(self, name, image):
+        outcome = self.store.check(name, image)
+        if not outcome.passed:
+            pytest.fail(outcome.message(), pytrace=False)
+        return outcome
+
+    def __call__(self, scene_path):
+        from app.goldens import scene_name
+        return self.check_image(scene_name(scene_path), self.render(scene_path))
+
+
+@pytest.fixture(scope="session")
+def golden(renderer, pytestconfig):
+    from app.goldens import GoldenStore
+    return Golden(renderer, GoldenStore(update=pytestconfig.getoption("--update-goldens")))
