@@ -18,7 +18,7 @@ from . import __version__
 ROOT = Path(__file__).resolve().parent.parent
 SCENE_DIR = ROOT / "assets" / "scenes"
 # Modules that add their own subcommands through register(subparsers).
-COMMAND_MODULES = ()
+COMMAND_MODULES = ("app.check", "app.compare", "app.diagnostics", "app.lab", "app.bench")
 
 
 class UsageError(Exception):
@@ -188,7 +188,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_shots)
 
     for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as e:
+            if e.name != name:
+                raise
+            continue
+        if hasattr(module, "register"):
+            module.register(sub)
     return p
 
 

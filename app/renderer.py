@@ -7,6 +7,7 @@ the D3D FVF vertices, unconverted.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Optional
 
@@ -206,6 +207,10 @@ class Renderer:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one)."""
         if upload not in UPLOADS:
             raise ValueError(f"upload must be one of {UPLOADS}, got {upload!r}")
+        with self.ctx:   # make our context current: several contexts may live in one process
+            self._draw_frame(scene, upload, uber, draws, fbo)
+
+    def _draw_frame(self, scene, upload, uber, draws, fbo) -> None:
         size = (scene.target.width, scene.target.height)
         fbo = fbo or self._framebuffer(size)
         fbo.use()
@@ -233,7 +238,8 @@ class Renderer:
 
     def read(self, scene: Scene) -> np.ndarray:
         size = (scene.target.width, scene.target.height)
-        data = self._framebuffer(size).read(components=4, alignment=1)
+        with self.ctx:
+            data = self._framebuffer(size).read(components=4, alignment=1)
         # Memory row 0 is D3D's top row (the vertex shader mirrors y), so no flip is needed.
         return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
 
@@ -247,10 +253,14 @@ class Renderer:
 
         Lighting is read back per vertex, apart from rasterization, as D3D9's vertex pipeline outputs it.
         """
+        with self.ctx:
+            return self._vertex_colors(scene, draw, uber)
+
+    def _vertex_colors(self, scene, draw, uber):
         size = (scene.target.width, scene.target.height)
         key = self.variant_key(scene, draw, uber)
         if key.shade != "gouraud":
-            key = VariantKey(**{**key.__dict__, "shade": "gouraud"})
+            key = dataclasses.replace(key, shade="gouraud")
         prog = self.program(key, feedback=True)
         self._uniforms(prog, scene, draw, light_uniforms(scene), key, size)
         vbo = self.ctx.buffer(draw.vertices.tobytes())
@@ -263,6 +273,10 @@ class Renderer:
         return data[:, 0], data[:, 1]
 
     def release(self) -> None:
+        with self.ctx:
+            self._release()
+
+    def _release(self) -> None:
         self.release_static()
         for p in self.programs.values():
             p.release()

@@ -1,0 +1,155 @@
+"""Real frames through EGL and OSMesa, the render/shots commands, and the lab's terrain identity."""
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from app.contexts import ContextError, create_context
+from app.renderer import Renderer
+from app.scene import load_scene, parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+TERRAIN = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"
+
+# One lit triangle: directional light straight on, white material, light (1, 0.5, 0.25):
+# D3D9 gives colour0 = Cd·Ld·(N·L) = (1, 0.5, 0.25) -> (255, 128, 64) after round-to-nearest.
+TRIANGLE = {
+    "target": {"width": 32, "height": 24, "clear": 0xFF202020},
+    "material": {"diffuse": [1.0, 1.0, 1.0, 1.0]},
+    "light": [{"type": "directional", "diffuse": [1.0, 0.5, 0.25, 1.0], "direction": [0.0, 0.0, 1.0]}],
+    "draw": [{"fvf": "xyz|normal", "positions": [[-1.0, -1.0, 0.5], [-1.0, 1.0, 0.5], [1.0, -1.0, 0.5]],
+              "normals": [[0.0, 0.0, -1.0]] * 3}],
+}
+
+
+def check_triangle(img):
+    """The lower-left half is lit, the upper-right half is the clear colour, row 0 is the top."""
+    assert img.shape == (24, 32, 4) and img.dtype == np.uint8
+    assert tuple(img[20, 2]) == (255, 128, 64, 255)        # bottom-left: inside
+    assert tuple(img[2, 29]) == (32, 32, 32, 255)          # top-right: clear colour
+    lit = np.all(img == (255, 128, 64, 255), axis=2)
+    # the hypotenuse runs from the top-left to the bottom-right corner: about half the pixels
+    assert abs(lit.sum() - 32 * 24 / 2) < 32
+
+
+@pytest.fixture(scope="module")
+def egl():
+    ctx = create_context("egl")
+    yield ctx
+    ctx.release()
+
+
+def test_egl_renders_pixels(egl):
+    check_triangle(Renderer(egl).render(parse_scene(TRIANGLE, "tri.toml")))
+
+
+def test_egl_software_device_is_llvmpipe():
+    ctx = create_context("egl", device="software")
+    try:
+        assert "llvmpipe" in ctx.info["GL_RENDERER"]
+        check_triangle(Renderer(ctx).render(parse_scene(TRIANGLE, "tri.toml")))
+    finally:
+        ctx.release()
+
+
+def test_osmesa_renders_pixels():
+    import ctypes.util
+    if ctypes.util.find_library("OSMesa") is None:
+        print("libOSMesa is not installed (Debian: libosmesa6; Mesa >= 25.1 no longer ships it)")
+        pytest.skip("libOSMesa absent: install libosmesa6")
+    ctx = create_context("osmesa")
+    try:
+        check_triangle(Renderer(ctx).render(parse_scene(TRIANGLE, "tri.toml")))
+    finally:
+        ctx.release()
+
+
+def test_unknown_backend_message():
+    with pytest.raises(ContextError, match="--backend must be one of auto, egl, osmesa"):
+        create_context("vulkan")
+
+
+def test_bad_device_message():
+    with pytest.raises(ContextError, match="--device must be auto, software or a device index"):
+        create_context("egl", device="fastest")
+
+
+def with_shade(scene, mode):
+    return dataclasses.replace(scene, items=tuple(
+        dataclasses.replace(it, render_state=it.render_state.updated(shademode=mode)) for it in scene.items))
+
+
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "perpixel"])
+def test_2x2_terrain_equals_one_64_block(egl, mode):
+    """The lab's claim: four 32x32 blocks over one height field are one continuous 64x64 terrain."""
+    scene = with_shade(load_scene(TERRAIN).with_size(320, 240), mode)
+    blocks = scene.items
+    assert [b.cells for b in blocks] == [32] * 4
+    big = dataclasses.replace(scene, items=(dataclasses.replace(blocks[0], cells=64),))
+    r = Renderer(egl)
+    a, b = r.render(scene), r.render(big)
+    assert (a != b).any(axis=2).sum() == 0
+    assert len(np.unique(a.reshape(-1, 4), axis=0)) > 100   # a real, shaded frame
+
+
+def test_static_buffers_equal_per_draw_upload(egl):
+    scene = load_scene(TERRAIN).with_size(320, 240)
+    r = Renderer(egl)
+    up = r.render(scene, upload="up")
+    from app.geometry import frame_draws
+    draws = frame_draws(scene)
+    static = r.render(scene, upload="static", draws=draws)
+    assert np.array_equal(up, static)
+    assert len(r._static) == 4                                # one cached buffer pair per block
+    again = r.render(scene, upload="static", draws=draws)     # second frame reuses them
+    assert np.array_equal(up, again) and len(r._static) == 4
+    r.release_static()
+    assert len(r._static) == 0
+
+
+def run_app(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300, **kw)
+
+
+def test_render_command_writes_rgba_png(tmp_path):
+    out = tmp_path / "t.png"
+    p = run_app("render", TERRAIN, "-o", out, "--width", 160, "--height", 120, "--backend", "egl")
+    assert p.returncode == 0, p.stderr
+    with Image.open(out) as im:
+        assert im.mode == "RGBA" and im.size == (160, 120)
+        img = np.asarray(im)
+    # top row is sky (the clear colour 0xFF303848), bottom row is lit terrain
+    assert tuple(img[0, 80]) == (0x30, 0x38, 0x48, 0xFF)
+    assert tuple(img[-1, 80]) != (0x30, 0x38, 0x48, 0xFF)
+    assert not list(tmp_path.glob(".*.tmp"))                 # the temporary file was renamed away
+
+
+def test_render_size_flags_follow_camera_aspect(egl):
+    scene = load_scene(TERRAIN)
+    small = scene.with_size(200, 100)
+    assert small.projection[0, 0] == pytest.approx(scene.projection[1, 1] / 2.0)
+
+
+def test_shots_renders_each_scene_and_skips_bad_ones(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[material]\npower = 'high'\n")
+    good = ROOT / "assets" / "scenes" / "lab" / "terrain_flat.toml"
+    p = run_app("shots", good, bad, TERRAIN, "-o", tmp_path / "out", "--width", 64, "--height", 48)
+    assert p.returncode == 1
+    assert "[1/3]" in p.stdout and "[3/3]" in p.stdout
+    assert "[2/3] error:" in p.stderr and "[material] power: must be a number" in p.stderr
+    assert "Traceback" not in p.stderr
+    assert sorted(f.name for f in (tmp_path / "out" / "lab").iterdir()) == ["terrain_flat.png",
+                                                                          "terrain_gouraud.png"]
+
+
+def test_help_lists_every_command():
+    p = run_app("--help")
+    assert p.returncode == 0
+    for cmd in ("render", "shots", "diff"):
+        assert cmd in p.stdout
