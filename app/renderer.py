@@ -44,7 +44,7 @@ def _set(prog: moderngl.Program, name: str, value) -> None:
     if isinstance(value, bytes):
         u.write(value)
     elif isinstance(value, np.ndarray):
-        value = value[: u.array_length] if value.ndim and u.array_length > 1 or value.ndim == 2 else value
+        value = value[: u.array_length]     # per-light arrays: the variant may keep fewer slots
         u.write(np.ascontiguousarray(value, dtype="i4" if value.dtype.kind in "iub" else "f4").tobytes())
     else:
         u.value = value
