@@ -33,11 +33,11 @@ def add_context_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_size_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--width", type=_positive, help="override [target] width")
-    p.add_argument("--height", type=_positive, help="override [target] height")
+    p.add_argument("--width", type=positive_int, help="override [target] width")
+    p.add_argument("--height", type=positive_int, help="override [target] height")
 
 
-def _positive(text: str) -> int:
+def positive_int(text: str) -> int:
     try:
         v = int(text)
     except ValueError:
