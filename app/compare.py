@@ -113,9 +113,17 @@ def report_stem(name: str) -> str:
     return stem or "image"
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _write_text(path: Path, text: str) -> None:
+    """Atomic like app.images.write_png, but readable as a normal file (mkstemp alone gives 0600)."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
         os.replace(tmp, path)
@@ -133,6 +141,21 @@ def _legend() -> str:
         r, g, b = heat_colors(d)
         cells.append(f'<span style="background:rgb({r},{g},{b})">{d}</span>')
     return '<p class="legend">difference: ' + "".join(cells) + " (identical pixels: grey copy of expected)</p>"
+
+
+def _worst_pixels(actual, expected, result: CompareResult, n: int = 10) -> str:
+    """A table of the n largest differences: a lone off pixel is easy to miss in a 640x480 picture."""
+    if actual.shape != expected.shape or result.max_difference == 0:
+        return ""
+    flat = result.per_pixel.ravel()
+    k = min(n, int(np.count_nonzero(flat)))
+    idx = np.argpartition(-flat.astype(np.int16), k - 1)[:k]
+    idx = idx[np.lexsort((idx, -flat[idx].astype(np.int16)))]
+    ys, xs = np.unravel_index(idx, result.per_pixel.shape)
+    rows = "".join(f"<tr><td>{x}, {y}</td><td>{flat[i]}</td><td>{tuple(int(c) for c in actual[y, x])}</td>"
+                   f"<td>{tuple(int(c) for c in expected[y, x])}</td></tr>" for i, y, x in zip(idx, ys, xs))
+    return (f"<h2>largest differences</h2><table><tr><th>x, y</th><th>difference</th><th>actual RGBA</th>"
+            f"<th>expected RGBA</th></tr>{rows}</table>")
 
 
 def write_report(folder, name: str, actual, expected, result: CompareResult, max_pixels: int = 0) -> Path:
@@ -171,7 +194,7 @@ def write_report(folder, name: str, actual, expected, result: CompareResult, max
             f"<tr><th>allowed</th><td>max_diff = {result.max_diff}, max_pixels = {int(max_pixels)}</td></tr>"
             f"<tr><th>size</th><td>actual {w}x{h}, expected {expected.shape[1]}x{expected.shape[0]}</td></tr>"
             f"</table>"
-            f"<div class=row>{figs}</div>{_legend()}</body></html>\n")
+            f"<div class=row>{figs}</div>{_legend()}{_worst_pixels(actual, expected, result)}</body></html>\n")
     _write_text(folder / f"{stem}.html", page)
     _write_text(folder / f"{stem}.json", json.dumps(info) + "\n")
     write_index(folder)

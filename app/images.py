@@ -19,6 +19,9 @@ def write_png(path, rgba: np.ndarray) -> Path:
     mode = "RGBA" if rgba.shape[2] == 4 else "RGB"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)   # mkstemp makes 0600; give the file the usual permissions
         with os.fdopen(fd, "wb") as f:
             Image.fromarray(rgba, mode).save(f, format="PNG")
         os.replace(tmp, path)

@@ -86,6 +86,12 @@ class Renderer:
         self._static: dict = {}
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
 
+    def make_current(self) -> None:
+        """Make this renderer's context current and leave it so: several contexts (EGL, OSMesa, a
+        window) may live in one process, and GL calls go to whichever is current. Entering without the
+        matching exit is deliberate: the exit would un-current it for the caller's own GL calls."""
+        self.ctx.__enter__()
+
     # --- programs ---------------------------------------------------------------------------------
 
     def program(self, key: VariantKey, feedback: bool = False) -> moderngl.Program:
@@ -207,8 +213,8 @@ class Renderer:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one)."""
         if upload not in UPLOADS:
             raise ValueError(f"upload must be one of {UPLOADS}, got {upload!r}")
-        with self.ctx:   # make our context current: several contexts may live in one process
-            self._draw_frame(scene, upload, uber, draws, fbo)
+        self.make_current()
+        self._draw_frame(scene, upload, uber, draws, fbo)
 
     def _draw_frame(self, scene, upload, uber, draws, fbo) -> None:
         size = (scene.target.width, scene.target.height)
@@ -238,8 +244,8 @@ class Renderer:
 
     def read(self, scene: Scene) -> np.ndarray:
         size = (scene.target.width, scene.target.height)
-        with self.ctx:
-            data = self._framebuffer(size).read(components=4, alignment=1)
+        self.make_current()
+        data = self._framebuffer(size).read(components=4, alignment=1)
         # Memory row 0 is D3D's top row (the vertex shader mirrors y), so no flip is needed.
         return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
 
@@ -253,8 +259,8 @@ class Renderer:
 
         Lighting is read back per vertex, apart from rasterization, as D3D9's vertex pipeline outputs it.
         """
-        with self.ctx:
-            return self._vertex_colors(scene, draw, uber)
+        self.make_current()
+        return self._vertex_colors(scene, draw, uber)
 
     def _vertex_colors(self, scene, draw, uber):
         size = (scene.target.width, scene.target.height)
@@ -266,6 +272,9 @@ class Renderer:
         vbo = self.ctx.buffer(draw.vertices.tobytes())
         out = self.ctx.buffer(reserve=draw.vertex_count * 32)
         vao = self._vertex_array(prog, draw, (vbo, None))
+        # A draw needs a complete framebuffer even with rasterizer discard: a surfaceless EGL context has
+        # none by default (GL_INVALID_FRAMEBUFFER_OPERATION, nothing captured), so bind ours.
+        self._framebuffer(size).use()
         vao.transform(out, mode=moderngl.POINTS, vertices=draw.vertex_count)
         data = np.frombuffer(out.read(), dtype="f4").reshape(draw.vertex_count, 2, 4).copy()
         for o in (vao, vbo, out):
@@ -273,8 +282,8 @@ class Renderer:
         return data[:, 0], data[:, 1]
 
     def release(self) -> None:
-        with self.ctx:
-            self._release()
+        self.make_current()
+        self._release()
 
     def _release(self) -> None:
         self.release_static()

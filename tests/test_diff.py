@@ -16,10 +16,7 @@ from app.compare import compare, diff_image, heat_colors
 from app.images import read_png, write_png
 
 ROOT = Path(__file__).resolve().parents[1]
-# TEMPORARY until app/cli.py exists: the same argparse wiring cli.py will use.
-CLI = [sys.executable, "-c", "import argparse, sys; from app.compare import register; "
-       "p = argparse.ArgumentParser(prog='app'); register(p.add_subparsers(required=True)); "
-       "a = p.parse_args(); sys.exit(a.func(a))", "diff"]
+CLI = [sys.executable, "-m", "app", "diff"]
 
 
 def diff_cli(*args, cwd=None):
@@ -164,3 +161,11 @@ def test_diff_image_grey_follows_expected():
     exp[0, 1] = 255
     d = diff_image(exp, exp)
     assert tuple(d[0, 0]) == (40, 40, 40, 255) and tuple(d[0, 1]) == (116, 116, 116, 255)
+
+
+def test_unwritable_diff_output_exit_2(pair, tmp_path):
+    a, b = pair()
+    out = tmp_path / "no-such-folder" / "d.png"
+    rc, stdout, err = diff_cli(a, b, "-o", out)
+    assert (rc, stdout) == (2, "")
+    assert err == f"error: {out}: cannot write diff image (No such file or directory)\n"

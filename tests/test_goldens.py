@@ -5,12 +5,18 @@ Tolerances and how they were measured: assets/golden/README.md. Regenerate golde
 """
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from app.compare import report_stem
 from app.images import read_png
-from app.goldens import GOLDEN, SCENES, GoldenStore, Tolerance, all_scenes, load_tolerances, scene_name
+from app.goldens import (GOLDEN, RESULTS, ROOT, SCENES, GoldenStore, Tolerance, all_scenes, load_tolerances,
+                         scene_name)
 
 SCENE_FILES = all_scenes()
 
@@ -64,6 +70,8 @@ def test_perturbed_image_fails_and_writes_report(golden, tmp_path):
     assert np.all(diff[ys, xs, 0] == 255) and np.all(diff[ys, xs, 2] < 255)   # heat colour, not grey
     page = (folder / f"{stem}.html").read_text()
     assert f"<td>{n} of {image.shape[0] * image.shape[1]} (difference &gt; {tol.max_diff})</td>" in page
+    first = np.argmin(ys * image.shape[1] + xs)                # ties list in raster order
+    assert f"<tr><td>{xs[first]}, {ys[first]}</td><td>{step}</td>" in page   # the largest-differences table
     assert f'href="{stem}.html"' in (folder / "index.html").read_text()
     # One pixel fewer is within the tolerance; then the report goes and the index no longer lists it.
     bad[ys[0], xs[0]] = image[ys[0], xs[0]]
@@ -81,3 +89,19 @@ def test_tolerance_file_is_checked(tmp_path):
     p.write_text('[default]\nmax_diff = 1\nmax_pixels = 2\n[scene."a/b"]\nmax_pixels = 30\n')
     default, scenes = load_tolerances(p)
     assert default == Tolerance(1, 2) and scenes == {"a/b": Tolerance(1, 30)}   # inherits max_diff
+
+
+def test_goldens_hold_without_avx(tmp_path):
+    """The largest variation measured: llvmpipe without AVX/FMA (an older CI CPU) rounds differently.
+
+    Every scene rendered that way must still pass its golden, so a shader change that widens the
+    difference fails here, on any machine, and not first on some other CI runner.
+    """
+    env = {**os.environ, "GALLIUM_OVERRIDE_CPU_CAPS": "sse4.1"}
+    subprocess.run([sys.executable, str(ROOT / "tools" / "measure_golden_fuzz.py"), "--render-into",
+                    str(tmp_path)], env=env, check=True, cwd=ROOT, timeout=600)
+    assert "128 bits" in (tmp_path / "renderer.txt").read_text()      # the override took effect
+    assert json.loads((tmp_path / "errors.json").read_text()) == {}
+    store = GoldenStore(results_dir=RESULTS.parent / "golden-sse4.1")
+    outcomes = [store.check(scene_name(p), read_png(tmp_path / f"{scene_name(p)}.png")) for p in SCENE_FILES]
+    assert [o.message() for o in outcomes if not o.passed] == []
