@@ -98,7 +98,7 @@ def test_goldens_hold_without_avx(tmp_path):
     difference fails here, on any machine, and not first on some other CI runner.
     """
     env = {**os.environ, "GALLIUM_OVERRIDE_CPU_CAPS": "sse4.1"}
-    subprocess.run([sys.executable, str(ROOT / "tools" / "measure_golden_fuzz.py"), "--render-into",
+    subprocess.run([sys.executable, str(ROOT / "tests" / "tools" / "measure_golden_fuzz.py"), "--render-into",
                     str(tmp_path)], env=env, check=True, cwd=ROOT, timeout=600)
     assert "128 bits" in (tmp_path / "renderer.txt").read_text()      # the override took effect
     assert json.loads((tmp_path / "errors.json").read_text()) == {}
