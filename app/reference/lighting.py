@@ -84,13 +84,39 @@ def view_space(positions: np.ndarray, normals: Optional[np.ndarray], world: np.n
     return P, N
 
 
-def _source(which: str, state: RenderState, fvf: FVF, material: Material, color1, color2, n: int):
+def _source(which: str, state: RenderState, fvf: FVF, material: Material, color1, color2) -> np.ndarray:
+    """Cd/Cs/Ca/Ce as (4, n) (vertex colour) or (4, 1) (material), after D3D9's fall-back."""
     src = d3d.material_source(state, which, fvf)
     if src == "color1":
-        return np.asarray(color1, np.float64)
+        return color1
     if src == "color2":
-        return np.asarray(color2, np.float64)
-    return np.broadcast_to(np.asarray(getattr(material, which), np.float64), (n, 4))
+        return color2
+    return np.asarray(getattr(material, which), np.float64)[:, None]
+
+
+def _rows(a, k: int) -> Optional[np.ndarray]:
+    """(n, k) input as contiguous (k, n): component-major, so each vector operation runs on long rows."""
+    return None if a is None else np.ascontiguousarray(np.asarray(a, np.float64).reshape(-1, k).T)
+
+
+def _dot3(a, b) -> np.ndarray:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _mul(a, b) -> np.ndarray:
+    """D3D9's vertex-pipeline multiply: 0 times anything is 0, so an infinite attenuation (a light
+    exactly on a vertex with attenuation0 = 0: 1/0) never turns into NaN through a zero factor."""
+    with np.errstate(invalid="ignore"):
+        out = np.multiply(a, b)
+    if np.all(np.isfinite(b)) and np.all(np.isfinite(a)):
+        return out
+    return np.where((np.asarray(a) == 0) | (np.asarray(b) == 0), 0.0, out)
+
+
+def _normalize3(v) -> np.ndarray:
+    """normalize() of (3, n) vectors that leaves zero vectors zero instead of producing NaN."""
+    n = np.sqrt(_dot3(v, v))
+    return np.divide(v, n, out=np.zeros(np.broadcast_shapes(np.shape(v), n.shape)), where=n > 0)
 
 
 def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Optional[np.ndarray],
@@ -100,68 +126,64 @@ def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Op
     `color1`/`color2` are the vertex diffuse/specular as RGBA floats (None when the format lacks them);
     N is used exactly as given (the caller normalises it when NORMALIZENORMALS says so).
     """
-    P = np.atleast_2d(np.asarray(P, np.float64))
-    N = np.atleast_2d(np.asarray(N, np.float64))
-    n = len(P)
-    has1, has2 = color1 is not None, color2 is not None
-    vertex_spec = np.asarray(color2, np.float64) if has2 else np.zeros((n, 4))
+    P, N = _rows(P, 3), _rows(N, 3)
+    n = P.shape[1]
+    color1, color2 = _rows(color1, 4), _rows(color2, 4)
+    vertex_spec = color2 if color2 is not None else np.zeros((4, n))
     if not state.lighting:
-        c0 = np.asarray(color1, np.float64) if has1 else np.broadcast_to(WHITE, (n, 4))
-        return np.clip(c0, 0.0, 1.0), np.clip(vertex_spec, 0.0, 1.0)
+        c0 = color1 if color1 is not None else np.ones((4, n))
+        return np.clip(c0, 0.0, 1.0).T, np.clip(vertex_spec, 0.0, 1.0).T
 
-    Cd = _source("diffuse", state, fvf, material, color1, color2, n)
-    Cs = _source("specular", state, fvf, material, color1, color2, n)
-    Ca = _source("ambient", state, fvf, material, color1, color2, n)
-    Ce = _source("emissive", state, fvf, material, color1, color2, n)
-    Ga = d3d.d3dcolor_to_rgba([state.ambient])[0]
+    Cd = _source("diffuse", state, fvf, material, color1, color2)
+    Cs = _source("specular", state, fvf, material, color1, color2)
+    Ca = _source("ambient", state, fvf, material, color1, color2)
+    Ce = _source("emissive", state, fvf, material, color1, color2)
+    Ga = d3d.d3dcolor_to_rgba([state.ambient])[0][:, None]
 
-    A = np.zeros((n, 4))
-    D = np.zeros((n, 4))
-    S = np.zeros((n, 4))
+    A = np.zeros((4, n))
+    D = np.zeros((4, n))
+    S = np.zeros((4, n))
     power = float(material.power)
-    if state.localviewer:
-        E = _safe_normalize(-P)
-    else:
-        E = np.broadcast_to(EYE_DIRECTION_INFINITE, P.shape)
+    E = _normalize3(-P) if state.localviewer else EYE_DIRECTION_INFINITE[:, None]
     for lt in lights:
         if lt.type == "directional":
-            L = np.broadcast_to(-lt.direction, P.shape)
+            L = -lt.direction[:, None]
             atten = np.ones(n)
         else:
-            delta = lt.position - P
-            d = np.linalg.norm(delta, axis=1)
-            L = _safe_normalize(delta)
+            delta = lt.position[:, None] - P
+            d = np.sqrt(_dot3(delta, delta))
+            L = _normalize3(delta)
             a0, a1, a2 = lt.attenuation
             with np.errstate(divide="ignore"):
-                atten = np.where(d > lt.range, 0.0, 1.0 / (a0 + a1 * d + a2 * d * d))
+                atten = np.where(d > lt.range, 0.0, 1.0 / (a0 + a1 * d + a2 * d * d))   # inf at d = 0 = a0
         if lt.type == "spot":
-            rho = _dot(-L, lt.direction)
+            rho = -_dot3(L, lt.direction)
             ct, cp = lt.cos_half_theta, lt.cos_half_phi
-            spot = np.zeros(n)
-            spot[rho > ct] = 1.0
+            spot = (rho > ct).astype(np.float64)
             between = (rho > cp) & (rho <= ct)
             if np.any(between):   # only reachable when cos(φ/2) < cos(θ/2), so never 0/0
                 spot[between] = ((rho[between] - cp) / (ct - cp)) ** lt.falloff
-            atten = atten * spot
-        NdotL = _dot(N, L)
-        A += lt.ambient * atten[:, None]
-        D += lt.diffuse * (np.maximum(NdotL, 0.0) * atten)[:, None]
+            atten = _mul(spot, atten)
+        NdotL = _dot3(N, L)
+        A += _mul(lt.ambient[:, None], atten)
+        D += _mul(lt.diffuse[:, None], _mul(np.maximum(NdotL, 0.0), atten))
         if state.specular_model == "reflect":
             # The lecture's Phong form: (E·R)^Power with R = reflect(-L, N) = 2(N·L)N - L.
-            R = 2.0 * NdotL[:, None] * N - L
-            base = _dot(E, R)
+            base = _dot3(E, 2.0 * NdotL * N - L)
         else:
-            H = _safe_normalize(L + E)
-            base = _dot(N, H)
+            base = _dot3(N, _normalize3(L + E))
         lit = (NdotL > 0.0) & (base > 0.0)
-        factor = np.where(lit, 1.0 if power == 0.0 else np.power(np.where(lit, base, 1.0), power), 0.0)
-        S += lt.specular * (factor * atten)[:, None]
+        if power == 0.0:
+            factor = lit.astype(np.float64)
+        else:
+            factor = np.where(lit, np.power(np.where(lit, base, 1.0), power), 0.0)
+        S += _mul(lt.specular[:, None], _mul(factor, atten))
 
-    c0 = np.empty((n, 4))
-    c0[:, :3] = Ce[:, :3] + Ca[:, :3] * Ga[:3] + Ca[:, :3] * A[:, :3] + Cd[:, :3] * D[:, :3]
-    c0[:, 3] = Cd[:, 3]
-    c1 = Cs * S if state.specularenable else vertex_spec
-    return np.clip(c0, 0.0, 1.0), np.clip(c1, 0.0, 1.0)
+    c0 = np.empty((4, n))
+    c0[:3] = Ce[:3] + Ca[:3] * Ga[:3] + _mul(Ca[:3], A[:3]) + _mul(Cd[:3], D[:3])
+    c0[3] = Cd[3]
+    c1 = _mul(Cs, S) if state.specularenable else vertex_spec
+    return np.clip(c0, 0.0, 1.0).T, np.clip(np.broadcast_to(c1, (4, n)), 0.0, 1.0).T
 
 
 def vertex_inputs(draw) -> tuple:

@@ -1,0 +1,8 @@
+"""The independent NumPy reference renderer: D3D9 fixed-function lighting from the spec, rasterised
+the way the GL renderer's llvmpipe does it, so the two can be compared pixel for pixel (app.check)."""
+from __future__ import annotations
+
+from .lighting import shade, vertex_colors, view_lights, view_space
+from .render import render
+
+__all__ = ["render", "vertex_colors", "shade", "view_lights", "view_space"]

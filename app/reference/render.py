@@ -1,0 +1,194 @@
+"""The reference frame: D3D9 vertex processing (lighting.py) feeding the llvmpipe-exact rasterizer
+(raster.py), into an RGBA8 colour buffer and a 24-bit depth buffer.
+
+Consecutive draws that share every render state and vertex layout (the blocks of a terrain) are
+rasterised as one batch: vertex processing stays per draw (each has its own World), but triangle
+setup, the depth test and colour output run once over all of them, in submission order, which gives
+the same result as drawing them one after another.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .. import d3d
+from ..geometry import frame_draws
+from . import raster
+from .lighting import shade, vertex_colors, vertex_inputs, view_lights, view_space
+
+
+def to_unorm8(c: np.ndarray) -> np.ndarray:
+    """Float colour to 8 bits, round to nearest (0.5 -> 128), as the RGBA8 colour buffer stores it."""
+    return np.floor(np.clip(c, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+def output_color(c0: np.ndarray, c1: np.ndarray, specularenable: bool) -> np.ndarray:
+    """rgb = colour0.rgb + colour1.rgb (SPECULARENABLE only), saturated; alpha = colour0.a."""
+    out = np.array(c0, dtype=np.float64)
+    if specularenable:
+        out[:, :3] += c1[:, :3]
+    return np.clip(out, 0.0, 1.0)
+
+
+@dataclass
+class _Prepared:
+    """One draw after vertex processing and clipping, before triangle setup."""
+    verts: np.ndarray             # (K, 3, 4 + M): clip position, then the attributes of `layout`
+    edges: np.ndarray             # (K, 3) original-edge flags (wireframe)
+    flat: Optional[np.ndarray]    # (K, 4) FLAT colour of each clipped triangle, else None
+    layout: tuple                 # attribute names, e.g. ("color",) or ("P", "N", "color1")
+    source: np.ndarray            # (K,) the draw's triangle each clipped triangle comes from
+    triangles: np.ndarray         # (T, 3, 4 + M) the draw's triangles before clipping (POINT fill)
+    flat_all: Optional[np.ndarray]  # (T, 4) FLAT colour of every triangle
+
+
+_WIDTHS = {"color": 4, "P": 3, "N": 3, "color1": 4, "color2": 4}
+
+
+def _split(values: np.ndarray, layout: tuple) -> dict:
+    out, off = {}, 0
+    for name in layout:
+        out[name] = values[:, off:off + _WIDTHS[name]]
+        off += _WIDTHS[name]
+    return out
+
+
+def prepare(scene, draw, lights) -> Optional[_Prepared]:
+    """Vertex processing, primitive assembly and clipping of one draw.
+
+    GOURAUD/PHONG/FLAT carry the lit colour (colour0 + colour1 when SPECULARENABLE: interpolation is
+    linear, so summing first is exact); PERPIXEL carries view-space P, the transformed (not yet
+    normalised) N and the raw vertex colours, and lights each fragment later.
+    """
+    W, H = scene.target.width, scene.target.height
+    state = draw.render_state
+    tris = draw.triangles()
+    if len(tris) == 0:
+        return None
+    if state.shademode != "perpixel":
+        c0, c1 = vertex_colors(scene, draw, lights)
+        attrs = np.array(c0)
+        if state.specularenable:
+            attrs[:, :3] += c1[:, :3]
+        layout = ("color",)
+    else:
+        pos, nrm, col1, col2 = vertex_inputs(draw)
+        P, N = view_space(pos, nrm, draw.world, scene.view, normalizenormals=False)
+        layout = ("P", "N") + (("color1",) if col1 is not None else ()) + (("color2",) if col2 is not None else ())
+        attrs = np.concatenate([P, N] + [c for c in (col1, col2) if c is not None], axis=1)
+    pos = draw.vertices["position"].astype(np.float64)
+    clip = raster.clip_space(pos, draw.world, scene.view, scene.projection)
+    verts = np.concatenate([clip, attrs], axis=1)[tris]                     # (T, 3, 4 + M)
+    clipped, source, edges = raster.clip_triangles(verts, W, H)
+    flat_all = attrs[tris[:, 0]] if state.shademode == "flat" else None   # the first vertex, always
+    return _Prepared(verts=clipped, edges=edges, flat=None if flat_all is None else flat_all[source],
+                     layout=layout, source=source, triangles=verts, flat_all=flat_all)
+
+
+def _batch_key(draw):
+    st = draw.render_state
+    return (st, draw.fvf if st.shademode == "perpixel" else None)
+
+
+def draw_batch(scene, draws: list, parts: list, color, depth, covered, lights) -> None:
+    """Set up, rasterise, depth-test and shade consecutive draws that share one state, in place on the
+    flat (H*W) colour, depth and coverage buffers."""
+    W, H = scene.target.width, scene.target.height
+    draw = draws[0]
+    state = draw.render_state
+    verts = np.concatenate([p.verts for p in parts])
+    edges = np.concatenate([p.edges for p in parts])
+    flat = np.concatenate([p.flat for p in parts]) if parts[0].flat is not None else None
+    layout = parts[0].layout
+    if flat is not None:   # carry the flat colour as a per-vertex attribute through setup
+        verts = np.concatenate([verts, np.repeat(flat[:, None, :], 3, axis=1)], axis=2)
+    unfilled = state.fillmode != "solid"
+    s = raster.setup_triangles(verts, W, H, state.cullmode, edges, unfilled=unfilled)
+    if len(s.x) == 0:
+        return
+    values = None
+    if state.fillmode == "solid":
+        chunks = list(raster.rasterize(s, W, H))
+        if not chunks:
+            return
+        frags = raster.Fragments(tri=np.concatenate([f.tri for f in chunks]),
+                                 pixel=np.concatenate([f.pixel for f in chunks]),
+                                 depth=np.concatenate([f.depth for f in chunks]))
+    elif state.fillmode == "wireframe":
+        frags, values = raster.rasterize_edges(s, W, H)
+    else:
+        frags, values = _points(parts, s, W, H)
+    if len(frags.pixel) == 0:
+        return
+    pix, win = raster.resolve(frags, depth, state.zenable, state.zwriteenable, state.zfunc)
+    if len(pix) == 0:
+        return
+    if values is not None:
+        values = values[win]
+    if flat is not None:
+        rgba = np.clip(values[:, -4:] if values is not None else s.attrs[frags.tri[win], 0, -4:], 0.0, 1.0)
+    else:
+        if values is None:
+            row, col = np.divmod(pix, W)
+            values = raster.interpolate(raster.attribute_planes(s), frags.tri[win], col, row).T
+        rgba = _fragment_colors(scene, draw, layout, values, lights)
+    color[pix] = to_unorm8(rgba)
+    covered[pix] = True
+
+
+def _points(parts: list, s, W: int, H: int) -> tuple:
+    """FILLMODE POINT: the vertices of every triangle that survives culling, one pixel each, in
+    triangle order; vertices that clipping created are not points (D3D9 draws the triangle's own
+    vertices; GL's polygon mode gives them no edge flag)."""
+    tri_offsets = np.cumsum([0] + [len(p.triangles) for p in parts])
+    source = np.concatenate([p.source + t0 for p, t0 in zip(parts, tri_offsets[:-1])])
+    triangles = np.concatenate([p.triangles for p in parts])
+    if parts[0].flat_all is not None:
+        flat = np.concatenate([p.flat_all for p in parts])
+        triangles = np.concatenate([triangles, np.repeat(flat[:, None, :], 3, axis=1)], axis=2)
+    kept = np.unique(source[s.source])
+    pts = triangles[kept].reshape(-1, triangles.shape[2])
+    return raster.rasterize_points(pts[:, :4], pts[:, 4:], W, H)
+
+
+def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
+    """Final RGBA (float) of fragments whose interpolated attributes are `values` (F, M)."""
+    state = draw.render_state
+    v = _split(values, layout)
+    if state.shademode != "perpixel":
+        return np.clip(v["color"], 0.0, 1.0)
+    N = v["N"]
+    if state.normalizenormals:
+        n = np.sqrt(np.einsum("ij,ij->i", N, N))[:, None]
+        N = np.divide(N, n, out=np.zeros_like(N), where=n > 0)
+    c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.material, lights)
+    return output_color(c0, c1, state.specularenable)
+
+
+def render(scene, draws=None) -> tuple:
+    """The frame as D3D9 would draw it, pixel-matched to the GL renderer on llvmpipe.
+
+    Returns (image (H, W, 4) uint8 RGBA, first row = top; coverage (H, W) bool: pixels some draw wrote).
+    `draws` defaults to geometry.frame_draws(scene).
+    """
+    W, H = scene.target.width, scene.target.height
+    clear = d3d.d3dcolor_bytes([scene.target.clear])[0][[2, 1, 0, 3]]
+    color = np.empty((H * W, 4), np.uint8)
+    color[:] = clear
+    depth = np.full(H * W, raster.clear_depth(scene.target.clear_z), np.int64)
+    covered = np.zeros(H * W, bool)
+    lights = view_lights(scene.lights, scene.view)
+    batch, parts = [], []
+    for draw in (frame_draws(scene) if draws is None else draws):
+        if batch and _batch_key(draw) != _batch_key(batch[0]):
+            draw_batch(scene, batch, parts, color, depth, covered, lights)
+            batch, parts = [], []
+        p = prepare(scene, draw, lights)
+        if p is not None and len(p.verts):
+            batch.append(draw)
+            parts.append(p)
+    if batch:
+        draw_batch(scene, batch, parts, color, depth, covered, lights)
+    return color.reshape(H, W, 4), covered.reshape(H, W)
