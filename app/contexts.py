@@ -126,8 +126,31 @@ class OSMesaLoader:
 def create_osmesa_context() -> moderngl.Context:
     loader = OSMesaLoader()
     ctx = moderngl.create_context(require=GL_REQUIRE, context=loader)
-    ctx.extra = {"osmesa": loader}   # keep the loader (and its buffer) alive with the context
+    # keep the loader (and its buffer) alive with the context
+    ctx.extra = {"osmesa": loader, "get_proc_address": loader.load_opengl_function}
     return ctx
+
+
+# --- GL entry points moderngl does not wrap ----------------------------------------------------------
+
+def gl_proc_address(ctx: moderngl.Context, name: str) -> int:
+    """The address of a GL function for `ctx`'s kind of context (0 when unknown).
+
+    moderngl wraps no glPolygonMode(GL_POINT), which D3DFILL_POINT needs. A context made here records
+    how to look functions up in ctx.extra["get_proc_address"]; EGL's eglGetProcAddress (Mesa answers it
+    for core functions too) is the fallback.
+    """
+    extra = ctx.extra if isinstance(ctx.extra, dict) else {}
+    getter = extra.get("get_proc_address")
+    if getter is not None:
+        return int(getter(name) or 0)
+    lib = ctypes.util.find_library("EGL")
+    if not lib:
+        return 0
+    egl = ctypes.CDLL(lib)
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    return int(egl.eglGetProcAddress(name.encode()) or 0)
 
 
 # --- choosing -----------------------------------------------------------------------------------------
@@ -185,4 +208,5 @@ def create_window(width: int, height: int, title: str, visible: bool = True):
     glfw.make_context_current(window)
     glfw.swap_interval(0)
     ctx = moderngl.create_context(require=GL_REQUIRE)
+    ctx.extra = {"get_proc_address": lambda name: glfw.get_proc_address(name)}
     return window, ctx

@@ -7,6 +7,7 @@ the D3D FVF vertices, unconverted.
 """
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import math
 from typing import Optional
@@ -15,6 +16,7 @@ import moderngl
 import numpy as np
 
 from . import d3d
+from .contexts import gl_proc_address
 from .geometry import frame_draws
 from .scene import Draw, Scene
 from .variants import VariantKey, assemble
@@ -29,6 +31,8 @@ ATTRIBUTE_SIZES = {"3f": 12, "4f1": 4}
 LIGHT_TYPE_CODES = {"directional": 0, "point": 1, "spot": 2}
 SOURCE_CODES = {"material": 0, "color1": 1, "color2": 2}
 UPLOADS = ("up", "static")
+GL_FRONT_AND_BACK = 0x0408
+POLYGON_MODES = {"point": 0x1B00, "wireframe": 0x1B01, "solid": 0x1B02}   # D3DFILLMODE -> GL_POINT/LINE/FILL
 
 
 def _mat4(m: np.ndarray) -> bytes:
@@ -85,6 +89,11 @@ class Renderer:
         self._fbo = None
         self._static: dict = {}
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
+        # glPolygonMode: like D3D9's FILLMODE it applies after culling, for points as for lines.
+        addr = gl_proc_address(ctx, "glPolygonMode")
+        if not addr:
+            raise RuntimeError("glPolygonMode not found for this context")
+        self._polygon_mode = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(addr)
 
     def make_current(self) -> None:
         """Make this renderer's context current and leave it so: several contexts (EGL, OSMesa, a
@@ -207,7 +216,7 @@ class Renderer:
         else:
             ctx.disable(moderngl.DEPTH_TEST)
         fbo.depth_mask = bool(st.zwriteenable)
-        ctx.wireframe = st.fillmode == "wireframe"
+        self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES[st.fillmode])
 
     def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> None:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one)."""
@@ -231,16 +240,13 @@ class Renderer:
             self._apply_state(draw.render_state, fbo)
             buffers = self._buffers(draw, upload)
             vao = self._vertex_array(prog, draw, buffers)
-            if draw.render_state.fillmode == "point":
-                vao.render(moderngl.POINTS)
-            else:
-                vao.render(PRIMITIVE_MODES[draw.primitive])
+            vao.render(PRIMITIVE_MODES[draw.primitive])
             vao.release()
             if upload == "up":
                 for b in buffers:
                     if b is not None:
                         b.release()
-        self.ctx.wireframe = False
+        self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
 
     def read(self, scene: Scene) -> np.ndarray:
         size = (scene.target.width, scene.target.height)
