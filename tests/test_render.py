@@ -153,3 +153,19 @@ def test_help_lists_every_command():
     assert p.returncode == 0
     for cmd in ("render", "shots", "diff"):
         assert cmd in p.stdout
+
+
+@pytest.mark.parametrize("cull, expect", [
+    ("ccw", {(4, 4), (12, 4), (12, 12)}),             # the clockwise (front) triangle's three corners
+    ("none", {(4, 4), (12, 4), (12, 12), (4, 12)}),   # both triangles: all four corners
+])
+def test_point_fill_mode_culls_first(egl, cull, expect):
+    """D3DFILL_POINT draws the vertices of the triangles that survive culling, as D3D9 does."""
+    quad = {"target": {"width": 16, "height": 16},
+            "render_state": {"lighting": False, "fillmode": "point", "cullmode": cull},
+            "draw": [{"positions": [[-0.5, -0.5, 0.5], [-0.5, 0.5, 0.5], [0.5, -0.5, 0.5],     # clockwise
+                                    [0.5, 0.5, 0.5], [-0.5, 0.5, 0.5], [0.5, -0.5, 0.5]]}]}   # counter-cw
+    img = Renderer(egl).render(parse_scene(quad, "points.toml"))
+    # NDC +-0.5 on a 16-pixel target lands on pixel centres 4 and 12 (D3D: integer centres)
+    lit = {(int(r), int(c)) for r, c in np.argwhere(img[..., 0] == 255)}   # (row, col)
+    assert lit == expect
