@@ -51,7 +51,7 @@ def register(subparsers) -> None:
     c = subparsers.add_parser("check", help="check the GL renderer against the NumPy reference",
                               description="Render a scene with GL and with the reference and compare "
                                           "coverage and colour. Exit 0 within tolerance (coverage "
-                                          "mismatches <= 0.01%% of pixels, >= 99.9%% of covered pixels "
+                                          "mismatches <= 0.01% of pixels, >= 99.9% of covered pixels "
                                           "within 1 LSB), 1 outside it, 2 bad scene, 3 no GL context.")
     c.add_argument("scene", help="scene file (.toml)")
     c.add_argument("--json", action="store_true", help="print one JSON object instead of text")
