@@ -15,7 +15,7 @@ in vec4 v_diffuse;
 in vec4 v_specular;
 #else
 SHADE_QUALIFIER in vec4 v_color0;
-SHADE_QUALIFIER in vec4 v_color1;
+SHADE_QUALIFIER in vec3 v_specular_add;   // colour1.rgb, or 0 without SPECULARENABLE (see d3d9.vert)
 #endif
 
 out vec4 frag_color;
@@ -25,11 +25,12 @@ void main()
 #if SHADE_PERPIXEL
     vec4 color0, color1;
     d3d_lighting(v_view_position, v_view_normal, v_diffuse, v_specular, color0, color1);
+    vec3 specular_add = STATE_SPECULAR ? color1.rgb : vec3(0.0);
 #else
     vec4 color0 = v_color0;
-    vec4 color1 = v_color1;
+    vec3 specular_add = v_specular_add;
 #endif
     // Specular is added after the diffuse, rgb only; alpha is colour0's.
-    vec3 rgb = color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0));
+    vec3 rgb = color0.rgb + specular_add;
     frag_color = vec4(clamp(rgb, 0.0, 1.0), color0.a);
 }

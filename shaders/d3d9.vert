@@ -31,6 +31,10 @@ out vec4 v_specular;
 #else
 SHADE_QUALIFIER out vec4 v_color0;
 SHADE_QUALIFIER out vec4 v_color1;
+// What the output merge adds to colour0: colour1.rgb under SPECULARENABLE, else 0. Decided here, per
+// vertex, so that the fragment stage is the same code in the specialised and the uber variant (a
+// runtime select there lets a compiler fuse the interpolation differently: 1 LSB apart on Mesa 25).
+SHADE_QUALIFIER out vec3 v_specular_add;
 #endif
 
 void main()
@@ -59,6 +63,7 @@ void main()
     v_specular = vspecular;
 #else
     d3d_lighting(P, N, vdiffuse, vspecular, v_color0, v_color1);
+    v_specular_add = STATE_SPECULAR ? v_color1.rgb : vec3(0.0);
 #endif
 
     // D3D clip space to GL: x shifted half a pixel, y mirrored so that GL's window row 0 is D3D's top

@@ -59,6 +59,14 @@ uniform ivec4 u_sources;             // diffuse, specular, ambient, emissive mat
 
 struct Sums { vec3 ambient; vec3 diffuse; vec3 specular; };
 
+// D3D9 treats 0·x as 0 even for x = inf (its legacy multiply), where IEEE gives NaN. Keeping every
+// factor that can blow up (1/Atten, pow) and every light sum finite gives the same saturated result with
+// plain multiplies: 0·FLT_MAX = 0, and anything else that large saturates.
+#define D3D_FLT_MAX 3.402823466e+38
+float finite_rcp(float x) { return x > 0.0 ? min(1.0 / x, D3D_FLT_MAX) : D3D_FLT_MAX; }
+float finite_pow(float x, float y) { return min(pow(x, y), D3D_FLT_MAX); }
+vec3 finite3(vec3 v) { return clamp(v, vec3(-D3D_FLT_MAX), vec3(D3D_FLT_MAX)); }
+
 vec4 material_color(int source, vec4 material, vec4 color1, vec4 color2)
 {
     return source == SOURCE_COLOR1 ? color1 : (source == SOURCE_COLOR2 ? color2 : material);
@@ -83,14 +91,14 @@ void add_light(int i, vec3 P, vec3 N, vec3 L, float scale, inout Sums s)
         vec3 R = 2.0 * NdotL * N - L;
         float EdotR = dot(E, R);
         if (!(EdotR > 0.0)) return;
-        factor = u_mat_power == 0.0 ? 1.0 : pow(EdotR, u_mat_power);
+        factor = u_mat_power == 0.0 ? 1.0 : finite_pow(EdotR, u_mat_power);
     } else {                                        // D3D9: (N·H)^Power, H halfway between L and E
         vec3 H = L + E;
         float dH = length(H);
         if (!(dH > 0.0)) return;                    // light exactly opposite the eye: H undefined
         float NdotH = dot(N, H / dH);
         if (!(NdotH > 0.0)) return;
-        factor = u_mat_power == 0.0 ? 1.0 : pow(NdotH, u_mat_power);
+        factor = u_mat_power == 0.0 ? 1.0 : finite_pow(NdotH, u_mat_power);
     }
     s.specular += u_light_specular[i].rgb * (factor * scale);
 }
@@ -108,7 +116,7 @@ float distance_attenuation(int i, vec3 P, out vec3 L)
     L = d > 0.0 ? delta / d : vec3(0.0);           // a light exactly at the vertex lights no N·L
     if (d > u_light_range[i]) return 0.0;
     vec3 a = u_light_attenuation[i];
-    return 1.0 / (a.x + a.y * d + a.z * d * d);
+    return finite_rcp(a.x + a.y * d + a.z * d * d);  // a light on the vertex with a0 = 0: 1/0
 }
 
 void point_light(int i, vec3 P, vec3 N, inout Sums s)
@@ -128,7 +136,7 @@ void spot_light(int i, vec3 P, vec3 N, inout Sums s)
     float spot;
     if (rho > cone.x) spot = 1.0;
     else if (rho <= cone.y) spot = 0.0;             // also theta == phi: a hard edge, no 0/0
-    else spot = pow((rho - cone.y) / (cone.x - cone.y), cone.z);
+    else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), cone.z);
     if (spot > 0.0) add_light(i, P, N, L, atten * spot, s);
 }
 
@@ -155,6 +163,9 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
 #else
     LIGHT_CALLS
 #endif
+    s.ambient = finite3(s.ambient);                 // sums of huge Atten overflow to inf
+    s.diffuse = finite3(s.diffuse);
+    s.specular = finite3(s.specular);
     ivec4 src = SOURCES;
     vec4 Cd = material_color(src.x, u_mat_diffuse, vdiffuse, vspecular);
     vec4 Cs = material_color(src.y, u_mat_specular, vdiffuse, vspecular);
