@@ -19,23 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .cli import add_context_args, add_size_args, check_output_dir, open_context, sized
+
 COVERAGE_TOLERANCE = 1e-4     # coverage mismatches, as a fraction of the target's pixels
 LSB_TOLERANCE = 1e-3          # pixels over 1 LSB, as a fraction of the pixels both cover
-
-
-def _size(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if not 1 <= v <= 16384:
-        raise argparse.ArgumentTypeError(f"must be in 1..16384, got {v}")
-    return v
-
-
-def _add_size(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--width", type=_size, help="override [target] width")
-    p.add_argument("--height", type=_size, help="override [target] height")
 
 
 def register(subparsers) -> None:
@@ -45,7 +32,7 @@ def register(subparsers) -> None:
                                           "RGBA PNG, written atomically.")
     r.add_argument("scene", help="scene file (.toml)")
     r.add_argument("-o", "--output", required=True, help="output PNG")
-    _add_size(r)
+    add_size_args(r)
     r.set_defaults(func=cmd_reference)
 
     c = subparsers.add_parser("check", help="check the GL renderer against the NumPy reference",
@@ -55,45 +42,23 @@ def register(subparsers) -> None:
                                           "within 1 LSB), 1 outside it, 2 bad scene, 3 no GL context.")
     c.add_argument("scene", help="scene file (.toml)")
     c.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    _add_size(c)
-    c.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto",
-                   help="headless GL: EGL, OSMesa, or the first that works (default auto)")
-    c.add_argument("--device", default="auto",
-                   help="EGL device: auto, software (Mesa llvmpipe) or an index")
+    add_size_args(c)
+    add_context_args(c)
     c.set_defaults(func=cmd_check)
-
-
-def _load(args):
-    from .scene import load_scene
-    scene = load_scene(args.scene)
-    if args.width is not None or args.height is not None:
-        scene = scene.with_size(args.width or scene.target.width, args.height or scene.target.height)
-    return scene
 
 
 def cmd_reference(args) -> int:
     from .images import write_png
     from .reference import render
-    from .scene import SceneError
+    from .scene import load_scene
 
     out = Path(args.output)
-    try:
-        scene = _load(args)
-    except SceneError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    folder = out.parent
-    if not folder.is_dir():
-        print(f"error: {out}: output folder {folder} does not exist", file=sys.stderr)
-        return 2
+    scene = sized(load_scene(args.scene), args)
+    check_output_dir(out)
     t0 = time.perf_counter()
     img, _ = render(scene)
     ms = (time.perf_counter() - t0) * 1e3
-    try:
-        write_png(out, img)
-    except OSError as e:
-        print(f"error: {out}: cannot write ({e.strerror})", file=sys.stderr)
-        return 2
+    write_png(out, img)
     print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]}, reference {ms:.1f} ms)")
     return 0
 
@@ -128,21 +93,13 @@ def agreement(gl: np.ndarray, gl_cov: np.ndarray, ref: np.ndarray, ref_cov: np.n
 
 
 def cmd_check(args) -> int:
-    from .contexts import ContextError, create_context, renderer_name
+    from .contexts import renderer_name
     from .reference import render
     from .renderer import Renderer
-    from .scene import SceneError
+    from .scene import load_scene
 
-    try:
-        scene = _load(args)
-    except SceneError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    try:
-        ctx = create_context(backend=args.backend, device=args.device)
-    except ContextError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 3
+    scene = sized(load_scene(args.scene), args)
+    ctx = open_context(args)
     try:
         gl_name = renderer_name(ctx)
         renderer = Renderer(ctx)
