@@ -88,6 +88,7 @@ class Renderer:
         self.compiles = 0
         self._fbo = None
         self._static: dict = {}
+        self.make_current()   # the state below belongs to this context, whatever was current before
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
         # glPolygonMode: like D3D9's FILLMODE it applies after culling, for points as for lines.
         addr = gl_proc_address(ctx, "glPolygonMode")

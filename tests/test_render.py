@@ -169,3 +169,20 @@ def test_point_fill_mode_culls_first(egl, cull, expect):
     # NDC +-0.5 on a 16-pixel target lands on pixel centres 4 and 12 (D3D: integer centres)
     lit = {(int(r), int(c)) for r, c in np.argwhere(img[..., 0] == 255)}   # (row, col)
     assert lit == expect
+
+
+def test_renderer_sets_its_state_on_its_own_context():
+    """Context state (first-vertex provoking) lands on the renderer's context even when another one
+    was current when the renderer was made."""
+    from app.scene import load_scene as load
+    a, b = create_context("egl"), create_context("egl")     # b is current now
+    try:
+        scene = load(ROOT / "assets" / "scenes" / "states" / "unlit_strip_fan.toml")
+        flat_a = Renderer(a).render(scene)
+        flat_b = Renderer(b).render(scene)
+        assert np.array_equal(flat_a, flat_b)
+        # strip triangle 0 takes its FIRST vertex's colour (red), not the last one's (blue)
+        assert tuple(flat_a[48, 12]) == (255, 0, 0, 255)
+    finally:
+        a.release()
+        b.release()
