@@ -33,7 +33,6 @@ import math
 import os
 import platform
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -709,20 +708,6 @@ def markdown(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 SHADE_COLORS = {"flat": (214, 110, 30), "gouraud": (40, 100, 200), "perpixel": (40, 150, 70),
                 "perpixel+normalize": (150, 60, 170)}
 
@@ -864,13 +849,13 @@ def plot(report: dict, width: int = 1100, height: int = 720) -> np.ndarray:
 
 
 def write_outputs(report: dict, out_dir: Path) -> dict:
-    from .images import write_png
+    from .images import write_png, write_text
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"png": out_dir / "bench.png", "md": out_dir / "bench.md", "json": out_dir / "bench.json"}
     write_png(paths["png"], plot(report))
-    _atomic_write_text(paths["md"], markdown(report))
+    write_text(paths["md"], markdown(report))
     report = {**report, "files": {k: str(v) for k, v in paths.items()}}
-    _atomic_write_text(paths["json"], json.dumps(report, indent=2, allow_nan=False) + "\n")
+    write_text(paths["json"], json.dumps(report, indent=2, allow_nan=False) + "\n")
     return report
 
 

@@ -37,14 +37,21 @@ def add_size_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=positive_int, help="override [target] height")
 
 
-def positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if not 1 <= v <= 16384:
-        raise argparse.ArgumentTypeError(f"must be in 1..16384, got {v}")
-    return v
+def int_arg(lo: int, hi: int = None):
+    """An argparse type: an integer in lo..hi, with a message that says so."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if v < lo or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"must be in {lo}..{hi}, got {v}" if hi is not None
+                                             else f"must be >= {lo}, got {v}")
+        return v
+    return parse
+
+
+positive_int = int_arg(1, 16384)   # image sizes
 
 
 def sized(scene, args):

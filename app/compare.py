@@ -9,16 +9,14 @@ from __future__ import annotations
 import argparse
 import html
 import json
-import os
 import re
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .images import read_png, write_png
+from .images import read_png, write_png, write_text
 
 
 @dataclass(frozen=True)
@@ -113,28 +111,6 @@ def report_stem(name: str) -> str:
     return stem or "image"
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _write_text(path: Path, text: str) -> None:
-    """Atomic like app.images.write_png, but readable as a normal file (mkstemp alone gives 0600)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def _legend() -> str:
     cells = []
     for d in (1, 2, 4, 8, 16, 32, 64, 128, 255):
@@ -195,8 +171,8 @@ def write_report(folder, name: str, actual, expected, result: CompareResult, max
             f"<tr><th>size</th><td>actual {w}x{h}, expected {expected.shape[1]}x{expected.shape[0]}</td></tr>"
             f"</table>"
             f"<div class=row>{figs}</div>{_legend()}{_worst_pixels(actual, expected, result)}</body></html>\n")
-    _write_text(folder / f"{stem}.html", page)
-    _write_text(folder / f"{stem}.json", json.dumps(info) + "\n")
+    write_text(folder / f"{stem}.html", page)
+    write_text(folder / f"{stem}.json", json.dumps(info) + "\n")
     write_index(folder)
     return folder / f"{stem}.html"
 
@@ -233,7 +209,7 @@ def write_index(folder) -> Path:
             f"<style>{_CSS}</style></head><body><h1>{len(rows)} image mismatch{'es' if len(rows) != 1 else ''}"
             f"</h1><table><tr><th>name</th><th>max difference</th><th>differing pixels</th>"
             f"<th>allowed max_diff / max_pixels</th></tr>{body}</table></body></html>\n")
-    _write_text(folder / "index.html", page)
+    write_text(folder / "index.html", page)
     return folder / "index.html"
 
 
@@ -258,16 +234,6 @@ def _load(path: str) -> np.ndarray:
         raise _InputError(f"{path}: cannot read image ({reason})") from None
 
 
-def _non_negative(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
-
-
 def run_diff(args) -> int:
     """The `diff` subcommand: 0 = match, 1 = mismatch, 2 = unreadable input or different sizes."""
     try:
@@ -290,6 +256,7 @@ def run_diff(args) -> int:
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add `diff A.png B.png [--max-diff N] [--max-pixels M] [-o DIFF.png]` to an argparse CLI."""
+    from .cli import int_arg
     p = subparsers.add_parser(
         "diff", help="compare two images (fuzzy: per-channel tolerance and a count of differing pixels)",
         description="Compare A (actual) with B (expected). A pixel differs when any channel differs by "
@@ -297,9 +264,9 @@ def register(subparsers) -> argparse.ArgumentParser:
                     "Exit 0 = match, 1 = mismatch, 2 = missing/unreadable file or different sizes.")
     p.add_argument("a", metavar="A.png", help="actual image")
     p.add_argument("b", metavar="B.png", help="expected image")
-    p.add_argument("--max-diff", type=_non_negative, default=0, metavar="N",
+    p.add_argument("--max-diff", type=int_arg(0), default=0, metavar="N",
                    help="per-channel difference a pixel may have and still count as equal (default 0)")
-    p.add_argument("--max-pixels", type=_non_negative, default=0, metavar="M",
+    p.add_argument("--max-pixels", type=int_arg(0), default=0, metavar="M",
                    help="how many pixels may differ by more than N (default 0)")
     p.add_argument("-o", "--output", metavar="DIFF.png", help="write a heat-map diff image here")
     p.set_defaults(func=run_diff)

@@ -1,5 +1,5 @@
-"""PNG in and out. Every file is written atomically (temporary file in the same folder, then rename),
-so a crash or a bad input never leaves a half-written image where a good one is expected."""
+"""Output files. Every file is written atomically (temporary file in the same folder, then rename), so
+a crash or a bad input never leaves a half-written image, table or report where a good one is expected."""
 from __future__ import annotations
 
 import os
@@ -10,20 +10,16 @@ import numpy as np
 from PIL import Image
 
 
-def write_png(path, rgba: np.ndarray) -> Path:
-    """Write an (H, W, 4) uint8 RGBA array, first row = top of the image."""
+def _atomic(path, write) -> Path:
+    """Call write(binary file) on a temporary file beside `path`, then rename it into place."""
     path = Path(path)
-    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
-    if rgba.ndim != 3 or rgba.shape[2] not in (3, 4):
-        raise ValueError(f"expected an (H, W, 4) image, got shape {rgba.shape}")
-    mode = "RGBA" if rgba.shape[2] == 4 else "RGB"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
         umask = os.umask(0)
         os.umask(umask)
         os.fchmod(fd, 0o666 & ~umask)   # mkstemp makes 0600; give the file the usual permissions
         with os.fdopen(fd, "wb") as f:
-            Image.fromarray(rgba, mode).save(f, format="PNG")
+            write(f)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -32,6 +28,20 @@ def write_png(path, rgba: np.ndarray) -> Path:
             pass
         raise
     return path
+
+
+def write_png(path, rgba: np.ndarray) -> Path:
+    """Write an (H, W, 4) uint8 RGBA array, first row = top of the image."""
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    if rgba.ndim != 3 or rgba.shape[2] not in (3, 4):
+        raise ValueError(f"expected an (H, W, 4) image, got shape {rgba.shape}")
+    mode = "RGBA" if rgba.shape[2] == 4 else "RGB"
+    return _atomic(path, lambda f: Image.fromarray(rgba, mode).save(f, format="PNG"))
+
+
+def write_text(path, text: str) -> Path:
+    """Write UTF-8 text (Markdown, JSON, HTML) atomically."""
+    return _atomic(path, lambda f: f.write(text.encode("utf-8")))
 
 
 def read_png(path) -> np.ndarray:

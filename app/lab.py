@@ -641,18 +641,8 @@ class LabView:
 
 # --- the command ------------------------------------------------------------------------------------
 
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
-
-
 def register(subparsers) -> None:
-    from .cli import positive_int
+    from .cli import int_arg, positive_int
     p = subparsers.add_parser(
         "lab", help="the lab in a window: change shading, lights and grids live",
         description="Open a window (glfw, GL 3.3 core) that draws a scene with the same renderer as\n"
@@ -664,7 +654,7 @@ def register(subparsers) -> None:
                    help="scene file (.toml; default assets/scenes/lab/terrain_gouraud.toml)")
     p.add_argument("--width", type=positive_int, help="window width (default: [target] width, 640)")
     p.add_argument("--height", type=positive_int, help="window height (default: [target] height, 480)")
-    p.add_argument("--frames", type=_count, help="render this many frames, then exit (tests, CI)")
+    p.add_argument("--frames", type=int_arg(1), help="render this many frames, then exit (tests, CI)")
     p.add_argument("--screenshot", metavar="PATH",
                    help="save the last frame to PATH as a PNG on exit, exactly as `render` writes it")
     p.add_argument("--shot-dir", default=".", help="folder for P/F12 screenshots (default: current)")
