@@ -103,7 +103,10 @@ def cmd_render(args) -> int:
     warn(scene, args)
     ctx = open_context(args)
     img = Renderer(ctx).render(scene, upload=args.upload)
-    write_png(out, img)
+    try:
+        write_png(out, img)
+    except OSError as e:
+        raise UsageError(f"{out}: cannot write output ({e.strerror})") from None
     print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]})")
     return 0
 
@@ -157,7 +160,8 @@ def cmd_shots(args) -> int:
             print(f"{tag} error: {e}", file=sys.stderr, flush=True)
         except OSError as e:
             failed += 1
-            print(f"{tag} error: {path}: cannot write output ({e.strerror})", file=sys.stderr, flush=True)
+            print(f"{tag} error: {path}: cannot write output {target} ({e.strerror})", file=sys.stderr,
+                  flush=True)
     print(f"{len(files) - failed} of {len(files)} scenes rendered to {out_dir}")
     return 1 if failed else 0
 

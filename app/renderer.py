@@ -88,6 +88,7 @@ class Renderer:
         self.compiles = 0
         self._fbo = None
         self._static: dict = {}
+        self._frame = (None, [])           # (scene, its draws) for static buffers without draws=
         self.make_current()   # the state below belongs to this context, whatever was current before
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
         # glPolygonMode: like D3D9's FILLMODE it applies after culling, for points as for lines.
@@ -182,12 +183,29 @@ class Renderer:
             self._static[id(draw)] = (draw, (vbo, ibo))   # keep draw alive so its id stays unique
         return vbo, ibo
 
+    def _scene_draws(self, scene: Scene, upload: str) -> list:
+        """The frame's draws; for static buffers the last scene's are kept, so its blocks are made and
+        uploaded once, and a new scene releases the old scene's buffers."""
+        if upload != "static":
+            return frame_draws(scene)
+        if self._frame[0] is not scene:
+            for draw in self._frame[1]:
+                self._release_buffers(self._static.pop(id(draw), None))
+            self._frame = (scene, frame_draws(scene))
+        return self._frame[1]
+
+    @staticmethod
+    def _release_buffers(entry) -> None:
+        if entry is not None:
+            for b in entry[1]:
+                if b is not None:
+                    b.release()
+
     def release_static(self) -> None:
-        for _, (vbo, ibo) in self._static.values():
-            vbo.release()
-            if ibo is not None:
-                ibo.release()
+        for entry in self._static.values():
+            self._release_buffers(entry)
         self._static.clear()
+        self._frame = (None, [])
 
     # --- frames -----------------------------------------------------------------------------------
 
@@ -234,7 +252,7 @@ class Renderer:
         fbo.depth_mask = True
         fbo.clear(*d3d.d3dcolor_to_rgba([scene.target.clear])[0], depth=scene.target.clear_z)
         lights = light_uniforms(scene)
-        for draw in (frame_draws(scene) if draws is None else draws):
+        for draw in (self._scene_draws(scene, upload) if draws is None else draws):
             key = self.variant_key(scene, draw, uber)
             prog = self.program(key)
             self._uniforms(prog, scene, draw, lights, key, size)

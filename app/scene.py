@@ -201,6 +201,12 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
                                  "give either [camera] or transform.view/projection, not both")
         camera = _camera(r, r.table(data, "camera", ""))
         view, projection = camera.view(), camera.projection(target.width, target.height)
+        if not _fits_f32(view):
+            raise r.err("camera", "eye", "the view matrix (D3DXMatrixLookAtLH) overflows 32-bit floats")
+        if not _fits_f32(projection):
+            bad = "fov_y" if not _fits_f32(projection[:2, :2]) else "far"
+            raise r.err("camera", bad, "the projection (D3DXMatrixPerspectiveFovLH) overflows 32-bit floats "
+                                       f"(fov_y {camera.fov_y:g}, near {camera.near:g}, far {camera.far:g})")
     else:
         view, projection = r.matrix(transform, "view", "transform"), r.matrix(transform, "projection", "transform")
 
@@ -212,10 +218,26 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
     if "heightfield" in data:
         heightfield = _heightfield(r, r.table(data, "heightfield", ""))
 
-    draws = [_draw(r, t, i, world, state) for i, t in enumerate(r.array_of_tables(data, "draw", ""))]
-    blocks = [_block(r, t, i, world, state) for i, t in enumerate(r.array_of_tables(data, "block", ""))]
+    draw_tables = r.array_of_tables(data, "draw", "")
+    block_tables = r.array_of_tables(data, "block", "")
+    draws = [_draw(r, t, i, world, state) for i, t in enumerate(draw_tables)]
+    blocks = [_block(r, t, i, world, state) for i, t in enumerate(block_tables)]
     if blocks and heightfield is None:
         raise SceneError(path, "heightfield", None, "required when the scene has [[block]] tables")
+    # What the GPU gets is float32: World·View (and, with normals, its inverse-transpose) must fit.
+    view_key = ("camera", "eye") if camera is not None else ("transform", "view")
+    for items_, tables in ((draws, draw_tables), (blocks, block_tables)):
+        for item, t in zip(items_, tables):
+            blame = (item.where, "world") if "world" in t else (
+                ("transform", "world") if "world" in transform else view_key)
+            if isinstance(item, Block):
+                _check_block_extent(r, item, t, heightfield)
+                wv = d3d.translation(*blocks[0].origin) @ item.world @ view   # as geometry.block_draw
+                has_normal = True
+            else:
+                wv = item.world @ view
+                has_normal = item.fvf.normal
+            _check_world_view(r, wv, has_normal, *blame)
 
     items = []
     if order and sorted(order) == sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
@@ -262,7 +284,7 @@ class _Reader:
         v = t[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.err(table, key, f"must be a number, got {_tname(v)}")
-        v = float(v)
+        v = _as_float(v)
         if not math.isfinite(v):
             raise self.err(table, key, f"must be a finite number, got {v}")
         if abs(v) > d3d.FLT_MAX:
@@ -280,7 +302,9 @@ class _Reader:
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.err(table, key, f"must be an integer, got {_tname(v)}")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise self.err(table, key, f"must be an integer in {lo}..{hi}, got {v}")
+            allowed = f"in {lo}..{hi}" if lo is not None and hi is not None else (
+                f">= {lo}" if lo is not None else f"<= {hi}")
+            raise self.err(table, key, f"must be an integer {allowed}, got {v}")
         return v
 
     def boolean(self, t, key, table, default):
@@ -322,7 +346,7 @@ class _Reader:
         for i, x in enumerate(v):
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 raise self.err(table, f"{key}[{i}]", f"must be a number, got {_tname(x)}")
-            x = float(x)
+            x = _as_float(x)
             if not math.isfinite(x) or abs(x) > d3d.FLT_MAX:
                 raise self.err(table, f"{key}[{i}]", f"must be a finite 32-bit float, got {x:g}")
             out.append(x)
@@ -334,7 +358,7 @@ class _Reader:
         v = t[key]
         if not (isinstance(v, list) and len(v) == 4 and all(isinstance(r, list) and len(r) == 4 for r in v)):
             raise self.err(table, key, "must be 4 rows of 4 numbers (D3DMATRIX order, translation in row 4)")
-        rows = [self.vector({key: row}, key, table, 4) for row in v]
+        rows = [self.vector({f"{key}[{i}]": row}, f"{key}[{i}]", table, 4) for i, row in enumerate(v)]
         return np.array(rows, dtype=np.float64)
 
     def array(self, t, key, table, n_per, required=False):
@@ -346,16 +370,22 @@ class _Reader:
         v = t[key]
         if not isinstance(v, list):
             raise self.err(table, key, f"must be an array of [{', '.join(['x'] * n_per)}] arrays")
+        if len(v) == 0:
+            raise self.err(table, key, "must not be empty")
+        number = (int, float)
+        if not all(type(row) is list and len(row) == n_per and all(type(x) in number for x in row) for row in v):
+            # Find the first offender for the message (strings and booleans are not numbers, even where
+            # NumPy would convert them).
+            for i, row in enumerate(v):
+                if not isinstance(row, list) or len(row) != n_per:
+                    raise self.err(table, f"{key}[{i}]", f"must be an array of {n_per} numbers, got {_short(row)}")
+                for j, x in enumerate(row):
+                    if isinstance(x, bool) or not isinstance(x, number):
+                        raise self.err(table, f"{key}[{i}][{j}]", f"must be a number, got {_tname(x)}")
         try:
             a = np.array(v, dtype=np.float64)
-            ok = a.ndim == 2 and a.shape[1] == n_per and all(
-                not isinstance(x, bool) for row in v for x in row)
-        except (ValueError, TypeError):
-            ok = False
-        if not ok or (len(v) == 0):
-            if len(v) == 0:
-                raise self.err(table, key, "must not be empty")
-            raise self.err(table, key, f"must be an array of arrays of {n_per} numbers")
+        except OverflowError:   # a Python int beyond float64 (not from TOML, whose integers are 64-bit)
+            a = np.array([[_as_float(x) for x in row] for row in v])
         bad = ~np.isfinite(a) | (np.abs(a) > d3d.FLT_MAX)
         if bad.any():
             i, j = np.argwhere(bad)[0]
@@ -366,17 +396,34 @@ class _Reader:
         v = t[key]
         if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
             raise self.err(table, key, f"must be an array of integers ({what})")
-        a = np.array(v, dtype=np.int64)
-        bad = (a < lo) | (a > hi)
-        if bad.any():
-            i = int(np.argmax(bad))
+        if v and not (lo <= min(v) and max(v) <= hi):
+            i = next(i for i, x in enumerate(v) if not lo <= x <= hi)
             raise self.err(table, f"{key}[{i}]", f"must be in {lo}..{hi} ({what}), got {v[i]}")
-        return a
+        return np.array(v, dtype=np.int64)
 
 
 def _tname(v) -> str:
     return {bool: "a boolean", int: "an integer", float: "a float", str: "a string", list: "an array",
             dict: "a table"}.get(type(v), type(v).__name__)
+
+
+def _as_float(x) -> float:
+    """float(x), with integers beyond float64 as infinity (refused later as not a 32-bit float)."""
+    try:
+        return float(x)
+    except OverflowError:
+        return math.copysign(math.inf, x)
+
+
+def _one_line(e: Exception) -> str:
+    text = str(e).strip().splitlines()
+    return text[0] if text else type(e).__name__
+
+
+def _fits_f32(m) -> bool:
+    """Every entry finite and representable as a 32-bit float (what the GPU receives)."""
+    m = np.asarray(m, dtype=np.float64)
+    return bool(np.all(np.isfinite(m)) and np.all(np.abs(m) <= d3d.FLT_MAX))
 
 
 def _short(v) -> str:
@@ -490,6 +537,32 @@ def _light(r: _Reader, t: dict, tb: str) -> Light:
     return light
 
 
+def _check_world_view(r: _Reader, wv: np.ndarray, has_normal: bool, table: str, key: str) -> None:
+    if not _fits_f32(wv):
+        raise r.err(table, key, "World·View overflows 32-bit floats")
+    if has_normal and not _fits_f32(d3d.normal_matrix(wv)):
+        raise r.err(table, key, "World·View is too close to singular: the inverse-transpose that carries "
+                                "normals overflows 32-bit floats")
+
+
+def _check_block_extent(r: _Reader, b: Block, t: dict, hf: HeightFieldSpec) -> None:
+    """The block's vertices (world space, before the anchor is taken off) must fit 32-bit floats."""
+    span = b.cells * b.cell_width
+    for j in (0, 2):
+        if not abs(b.origin[j]) + span <= d3d.FLT_MAX:
+            raise r.err(b.where, "cell_width", f"origin + cells * cell_width overflows 32-bit floats "
+                                               f"(origin[{j}] {b.origin[j]:g}, span {span:g})")
+    if hf.kind == "waves":
+        lo, hi = hf.height - abs(hf.amplitude), hf.height + abs(hf.amplitude)
+    elif hf.kind == "heightmap":
+        lo, hi = hf.height + min(0.0, hf.scale), hf.height + max(0.0, hf.scale)
+    else:
+        lo = hi = hf.height
+    if not max(abs(b.origin[1] + lo), abs(b.origin[1] + hi)) <= d3d.FLT_MAX:
+        raise r.err(b.where, "origin", f"origin[1] plus the height field's heights ({lo:g}..{hi:g}) "
+                                       "overflows 32-bit floats")
+
+
 def _draw_state(r: _Reader, t: dict, tb: str, world, state):
     w = r.matrix(t, "world", tb) if "world" in t else world
     st = _render_state(r, r.table(t, "render_state", tb), state, f"{tb}.render_state")
@@ -591,11 +664,14 @@ def _heightfield(r: _Reader, t: dict) -> HeightFieldSpec:
     spec = HeightFieldSpec(kind=kind, height=r.number(t, "height", tb, 0.0))
     if kind == "waves":
         wl = r.vector(t, "wavelength", tb, 2, (512.0, 384.0))
+        amplitude = r.number(t, "amplitude", tb, 64.0)
         for j, w in enumerate(wl):
             if not w > 0:
                 raise r.err(tb, f"wavelength[{j}]", f"must be > 0, got {w:g}")
-        spec = replace(spec, amplitude=r.number(t, "amplitude", tb, 64.0), wavelength=wl,
-                       phase=r.vector(t, "phase", tb, 2, (0.0, 0.0)))
+            if not abs(amplitude) * 2.0 * math.pi / w <= d3d.FLT_MAX:   # the slope, and so the normals
+                raise r.err(tb, f"wavelength[{j}]", f"too short for amplitude {amplitude:g}: the slope "
+                                                    f"amplitude·2π/wavelength overflows 32-bit floats")
+        spec = replace(spec, amplitude=amplitude, wavelength=wl, phase=r.vector(t, "phase", tb, 2, (0.0, 0.0)))
     elif kind == "heightmap":
         img = t.get("image")
         if not isinstance(img, str) or not img:
@@ -603,6 +679,12 @@ def _heightfield(r: _Reader, t: dict) -> HeightFieldSpec:
         p = (r.path.parent / img)
         if not p.is_file():
             raise r.err(tb, "image", f"no such image file: {p}")
+        try:
+            from PIL import Image
+            with Image.open(p) as im:
+                im.load()
+        except Exception as e:  # Pillow reports unreadable images with several exception types
+            raise r.err(tb, "image", f"not a readable image: {p} ({_one_line(e)})") from None
         spec = replace(spec, image=p, spacing=r.number(t, "spacing", tb, 32.0, lo=0.0, lo_open=True),
                        scale=r.number(t, "scale", tb, 255.0),
                        origin=r.vector(t, "origin", tb, 2, (0.0, 0.0)))
