@@ -862,14 +862,10 @@ def write_outputs(report: dict, out_dir: Path) -> dict:
 # --- command line -------------------------------------------------------------------------------------
 
 def cmd_bench(args) -> int:
-    from .cli import UsageError, check_output_dir, open_context
+    from .cli import make_output_dir, open_context
 
     out_dir = Path(args.output)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"{out_dir}: cannot create output folder ({e.strerror})") from None
-    check_output_dir(out_dir)
+    make_output_dir(out_dir)
     settings = QUICK if args.quick else FULL
     changes = {}
     if args.width or args.height:

@@ -78,6 +78,15 @@ def check_output_dir(path: Path) -> None:
         raise UsageError(f"{path}: output folder {folder} is not writable")
 
 
+def make_output_dir(path: Path) -> None:
+    """Create an output folder (and parents) or refuse it with one line, before any work is done."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"{path}: cannot create output folder ({e.strerror})") from None
+    check_output_dir(path)
+
+
 def warn(scene, args) -> None:
     """The lecture's caveats for this scene on stderr; never changes the exit code."""
     if getattr(args, "quiet", False):
@@ -132,11 +141,7 @@ def cmd_shots(args) -> int:
     from .scene import SceneError, load_scene
 
     out_dir = Path(args.output)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"{out_dir}: cannot create output folder ({e.strerror})") from None
-    check_output_dir(out_dir)
+    make_output_dir(out_dir)
     files = scene_files(args.scenes)
     if not files:
         raise UsageError(f"no scene files found in {SCENE_DIR}")
