@@ -5,14 +5,14 @@ reference all share one definition of what D3D9 means by a light, a material, a 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 MAX_ACTIVE_LIGHTS = 8          # D3DCAPS9.MaxActiveLights on every D3D9 hardware driver
 MAX_INDEX16_VERTICES = 65536   # D3DFMT_INDEX16 can address vertices 0..65535
 FLT_MAX = float(np.finfo(np.float32).max)
+FLT_EPSILON = float(np.finfo(np.float32).eps)
 MAX_RANGE = float(np.sqrt(FLT_MAX))  # D3DLIGHT9.Range is invalid above sqrt(FLT_MAX)
 
 D3DLIGHTTYPES = ("point", "spot", "directional")
@@ -35,12 +35,6 @@ def d3dcolor_to_rgba(dwords) -> np.ndarray:
     """D3DCOLOR DWORDs as float64 RGBA in 0..1, the colour a D3D9 device sees (for the reference)."""
     bgra = d3dcolor_bytes(dwords).astype(np.float64) / 255.0
     return bgra[:, [2, 1, 0, 3]]
-
-
-def rgba_to_d3dcolor(rgba) -> int:
-    """D3DCOLOR_COLORVALUE: 0..1 floats to 0xAARRGGBB, rounding to nearest."""
-    r, g, b, a = (int(np.clip(np.floor(float(c) * 255.0 + 0.5), 0, 255)) for c in rgba)
-    return (a << 24) | (r << 16) | (g << 8) | b
 
 
 @dataclass(frozen=True)
@@ -206,13 +200,13 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
 def normal_matrix(world_view: np.ndarray) -> np.ndarray:
     """The 3x3 that carries row-vector normals into view space: inverse-transpose of World·View.
 
-    When World·View is singular D3D9 falls back to the matrix itself.
+    When World·View is singular D3D9 falls back to the matrix itself. "Singular" is judged at float32
+    precision and independent of scale: |det| against the product of the row lengths (Hadamard's bound,
+    which |det| reaches for orthogonal rows), so a rank-2 matrix whose float64 determinant is a rounding
+    residue (1e-17) counts as singular instead of giving an "inverse" of 1e16.
     """
     m3 = np.asarray(world_view, dtype=np.float64)[:3, :3]
-    try:
-        inv = np.linalg.inv(m3)
-    except np.linalg.LinAlgError:
+    bound = float(np.prod(np.linalg.norm(m3, axis=1)))
+    if not abs(float(np.linalg.det(m3))) > FLT_EPSILON * bound:
         return m3.copy()
-    if not np.all(np.isfinite(inv)):
-        return m3.copy()
-    return inv.T
+    return np.linalg.inv(m3).T
