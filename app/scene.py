@@ -212,7 +212,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
 
     state = _render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
     material = _material(r, r.table(data, "material", ""))
-    lights = _lights(r, r.array_of_tables(data, "light", ""))
+    lights = _lights(r, r.array_of_tables(data, "light", ""), view)
 
     heightfield = None
     if "heightfield" in data:
@@ -484,7 +484,7 @@ def _material(r: _Reader, t: dict) -> Material:
                     power=r.number(t, "power", "material", 0.0))
 
 
-def _lights(r: _Reader, tables: list) -> list:
+def _lights(r: _Reader, tables: list, view: np.ndarray) -> list:
     slots = {}
     for i, t in enumerate(tables):
         tb = f"light[{i}]"
@@ -501,12 +501,25 @@ def _lights(r: _Reader, tables: list) -> list:
                                     "omit every field for D3D9's default light")
         else:
             light = _light(r, t, tb)
+        if enabled:
+            _check_light_in_view(r, light, view, tb)
         slots[index] = LightSlot(index=index, enabled=enabled, light=light)
     enabled = [s for s in slots.values() if s.enabled]
     if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:
         raise r.err(f"light[{len(tables) - 1}]", "enabled",
                     f"{len(enabled)} lights enabled; D3D9 hardware allows at most {d3d.MAX_ACTIVE_LIGHTS}")
     return sorted(slots.values(), key=lambda s: s.index)
+
+
+def _check_light_in_view(r: _Reader, light: Light, view: np.ndarray, tb: str) -> None:
+    """Lights go to the GPU in view space (moved by View) as float32: that must still be a light."""
+    if light.type in ("point", "spot") and not _fits_f32(np.append(light.position, 1.0) @ view):
+        raise r.err(tb, "position", "overflows 32-bit floats once moved into view space by View")
+    if light.type in ("directional", "spot"):
+        d = np.append(light.direction, 0.0) @ view
+        if not _fits_f32(d) or not np.linalg.norm(d[:3]) > 0:
+            raise r.err(tb, "direction", "has no direction left (zero or overflow) once moved into view "
+                                         "space by View")
 
 
 def _light(r: _Reader, t: dict, tb: str) -> Light:
