@@ -30,17 +30,16 @@ class HeightField:
         if spec.kind == "heightmap":
             from PIL import Image
             with Image.open(spec.image) as im:
-                self._img = np.asarray(im.convert("L"), dtype=np.float64) / 255.0 * spec.scale
+                # 16-bit grayscale keeps its precision (white = 65535); anything else is read as 8-bit L.
+                if im.mode in ("I;16", "I;16B", "I;16L", "I"):
+                    raw, white = np.asarray(im, dtype=np.float64), 65535.0
+                else:
+                    raw, white = np.asarray(im.convert("L"), dtype=np.float64), 255.0
+                self._img = np.clip(raw, 0.0, white) / white * spec.scale
 
     @property
     def range(self) -> tuple:
-        """(lowest, highest) height the field can take, for colour gradients."""
-        s = self.spec
-        if s.kind == "waves":
-            return s.height - abs(s.amplitude), s.height + abs(s.amplitude)
-        if s.kind == "heightmap":
-            return s.height + min(0.0, s.scale), s.height + max(0.0, s.scale)
-        return s.height, s.height
+        return self.spec.range
 
     def height(self, x, z) -> np.ndarray:
         s = self.spec

@@ -101,13 +101,22 @@ class Draw:
 class HeightFieldSpec:
     kind: str = "flat"
     height: float = 0.0
-    amplitude: float = 0.0
+    amplitude: float = 64.0
     wavelength: tuple = (512.0, 384.0)
     phase: tuple = (0.0, 0.0)
     image: Optional[Path] = None
     spacing: float = 32.0
     scale: float = 255.0
     origin: tuple = (0.0, 0.0)
+
+    @property
+    def range(self) -> tuple:
+        """(lowest, highest) height the field can take: for colour gradients and extent checks."""
+        if self.kind == "waves":
+            return self.height - abs(self.amplitude), self.height + abs(self.amplitude)
+        if self.kind == "heightmap":
+            return self.height + min(0.0, self.scale), self.height + max(0.0, self.scale)
+        return self.height, self.height
 
 
 @dataclass(frozen=True)
@@ -154,7 +163,7 @@ _TOP_KEYS = {"target", "transform", "camera", "render_state", "material", "light
              "heightfield", "block"}
 _LIGHT_FIELDS = ("type", "diffuse", "specular", "ambient", "position", "direction", "range", "falloff",
                  "attenuation0", "attenuation1", "attenuation2", "theta", "phi")
-_ORDER_RE = re.compile(r"^\s*\[\[\s*(draw|block)\s*\]\]", re.MULTILINE)
+_ORDER_RE = re.compile(r"""^\s*\[\[\s*(["']?)(draw|block)\1\s*\]\]""", re.MULTILINE)
 
 
 def load_scene(path) -> Scene:
@@ -176,7 +185,7 @@ def load_scene(path) -> Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SceneError(path, "", None, f"malformed TOML: {e}") from None
-    order = _ORDER_RE.findall(text)
+    order = [kind for _, kind in _ORDER_RE.findall(text)]
     return parse_scene(data, path, order=order)
 
 
@@ -239,8 +248,11 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
                 has_normal = item.fvf.normal
             _check_world_view(r, wv, has_normal, *blame)
 
-    items = []
-    if order and sorted(order) == sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
+    # TOML keeps [[draw]] and [[block]] apart; the file order between them comes from the headers.
+    if order is not None and draws and blocks:
+        if sorted(order) != sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
+            raise SceneError(path, "draw", None, "cannot tell the file order of draws and blocks: write "
+                                                 "each as its own [[draw]] / [[block]] table")
         it = {"draw": iter(draws), "block": iter(blocks)}
         items = [next(it[kind]) for kind in order]
     else:
@@ -565,12 +577,7 @@ def _check_block_extent(r: _Reader, b: Block, t: dict, hf: HeightFieldSpec) -> N
         if not abs(b.origin[j]) + span <= d3d.FLT_MAX:
             raise r.err(b.where, "cell_width", f"origin + cells * cell_width overflows 32-bit floats "
                                                f"(origin[{j}] {b.origin[j]:g}, span {span:g})")
-    if hf.kind == "waves":
-        lo, hi = hf.height - abs(hf.amplitude), hf.height + abs(hf.amplitude)
-    elif hf.kind == "heightmap":
-        lo, hi = hf.height + min(0.0, hf.scale), hf.height + max(0.0, hf.scale)
-    else:
-        lo = hi = hf.height
+    lo, hi = hf.range
     if not max(abs(b.origin[1] + lo), abs(b.origin[1] + hi)) <= d3d.FLT_MAX:
         raise r.err(b.where, "origin", f"origin[1] plus the height field's heights ({lo:g}..{hi:g}) "
                                        "overflows 32-bit floats")

@@ -134,3 +134,38 @@ cells = 3
     from app.scene import load_scene
     draws = frame_draws(load_scene(p))
     assert [d.vertex_count for d in draws] == [9, 3, 16]
+
+
+def test_file_order_with_quoted_headers(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text("""
+[heightfield]
+kind = "flat"
+[["block"]]
+cells = 2
+[[draw]]
+positions = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
+[[ 'block' ]]   # quoted keys are the same table arrays in TOML
+cells = 3
+""")
+    from app.scene import load_scene
+    assert [d.vertex_count for d in frame_draws(load_scene(p))] == [9, 3, 16]
+
+
+def test_unknowable_file_order_is_refused(tmp_path):
+    """Inline draw arrays leave no header to order them by against [[block]] tables."""
+    p = tmp_path / "s.toml"
+    p.write_text('draw = [{positions = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]}]\n'
+                 '[heightfield]\nkind = "flat"\n[[block]]\ncells = 2\n')
+    from app.scene import load_scene
+    with pytest.raises(SceneError, match=r"\[draw\]: cannot tell the file order"):
+        load_scene(p)
+
+
+def test_heightmap_16bit_keeps_its_range(tmp_path):
+    from PIL import Image
+    Image.fromarray(np.array([[0, 65535], [32768, 0]], dtype=np.uint16)).save(tmp_path / "h16.png")
+    with Image.open(tmp_path / "h16.png") as im:
+        assert im.mode.startswith("I")
+    f = HeightField(HeightFieldSpec(kind="heightmap", image=tmp_path / "h16.png", spacing=1.0, scale=100.0))
+    np.testing.assert_allclose(f.height([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]), [0.0, 100.0, 100.0 * 32768 / 65535])
