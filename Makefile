@@ -30,22 +30,29 @@ $(VENV)/.installed: requirements.txt
 	touch $@
 
 sysdeps:
-	@missing=""; \
+	@missing=""; optional=""; \
 	for p in $(SYSTEM_PACKAGES); do \
-	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' && continue; \
+	  case " $(OPTIONAL_PACKAGES) " in *" $$p "*) optional="$$optional $$p";; *) missing="$$missing $$p";; esac; \
 	done; \
-	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ -n "$$optional" ] && [ -z "$$missing" ] && [ -e .sysdeps-optional-unavailable ]; then optional=""; fi; \
+	if [ -z "$$missing$$optional" ]; then exit 0; fi; \
 	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-	  echo "installing Debian packages:$$missing"; \
+	  echo "installing Debian packages:$$missing$$optional"; \
 	  DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || exit 1; \
 	  for p in $$missing; do \
 	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$p >/dev/null \
-	      || case " $(OPTIONAL_PACKAGES) " in *" $$p "*) echo "note: $$p is not available here; OSMesa tests will be skipped";; \
-	         *) echo "error: apt-get could not install $$p"; exit 1;; esac; \
+	      || { echo "error: apt-get could not install $$p"; exit 1; }; \
 	  done; \
+	  for p in $$optional; do \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$p >/dev/null \
+	      || { echo "note: $$p is not available here; its tests will be skipped"; touch .sysdeps-optional-unavailable; }; \
+	  done; \
+	elif [ -n "$$missing" ]; then \
+	  echo "error: missing Debian packages:$$missing$$optional (install them: sudo apt-get install$$missing$$optional)"; exit 1; \
 	else \
-	  echo "error: missing Debian packages:$$missing (install them: sudo apt-get install$$missing)"; exit 1; \
+	  echo "note: optional Debian package$$optional is not installed; its tests will be skipped"; \
 	fi
 
 clean:
-	rm -rf out test-results .pytest_cache
+	rm -rf out test-results .pytest_cache .sysdeps-optional-unavailable

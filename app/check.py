@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import add_context_args, add_size_args, check_output_dir, open_context, sized
+from .cli import add_context_args, add_size_args, check_output_file, open_context, sized, write_output_png
 
 COVERAGE_TOLERANCE = 1e-4     # coverage mismatches, as a fraction of the target's pixels
 LSB_TOLERANCE = 1e-3          # pixels over 1 LSB, as a fraction of the pixels both cover
@@ -48,17 +48,16 @@ def register(subparsers) -> None:
 
 
 def cmd_reference(args) -> int:
-    from .images import write_png
     from .reference import render
     from .scene import load_scene
 
     out = Path(args.output)
     scene = sized(load_scene(args.scene), args)
-    check_output_dir(out)
+    check_output_file(out)
     t0 = time.perf_counter()
     img, _ = render(scene)
     ms = (time.perf_counter() - t0) * 1e3
-    write_png(out, img)
+    write_output_png(out, img)
     print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]}, reference {ms:.1f} ms)")
     return 0
 

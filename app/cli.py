@@ -28,8 +28,15 @@ class UsageError(Exception):
 def add_context_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto",
                    help="headless GL: EGL, OSMesa, or the first that works (default auto)")
-    p.add_argument("--device", default="auto",
+    p.add_argument("--device", type=device_arg, default="auto",
                    help="EGL device: auto, software (Mesa llvmpipe, reproducible) or an index")
+
+
+def device_arg(text: str) -> str:
+    """--device: auto, software or a non-negative EGL device index."""
+    if text in ("auto", "software") or (text.isdigit() and len(text) < 6):
+        return text
+    raise argparse.ArgumentTypeError(f"must be auto, software or a device index, got {text!r}")
 
 
 def add_size_args(p: argparse.ArgumentParser) -> None:
@@ -67,15 +74,31 @@ def open_context(args):
     return create_context(backend=args.backend, device=args.device)
 
 
-def check_output_dir(path: Path) -> None:
+def check_output_file(path: Path) -> None:
+    """Refuse early (before any rendering) an output file that cannot be written."""
+    if path.is_dir():
+        raise UsageError(f"{path}: is a folder; give a file name for the PNG")
+    check_output_dir(path.parent, for_file=path)
+
+
+def write_output_png(path: Path, img) -> None:
+    """write_png, with a failure named after the output (not its temporary file)."""
+    from .images import write_png
+    try:
+        write_png(path, img)
+    except OSError as e:
+        raise UsageError(f"{path}: cannot write output ({e.strerror})") from None
+
+
+def check_output_dir(path: Path, for_file: Path = None) -> None:
     """Refuse early (before any rendering) an output folder that cannot be written."""
-    folder = path if path.is_dir() else path.parent
-    if not folder.exists():
-        raise UsageError(f"{path}: output folder {folder} does not exist")
-    if not folder.is_dir():
-        raise UsageError(f"{path}: {folder} is not a folder")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise UsageError(f"{path}: output folder {folder} is not writable")
+    who = for_file or path
+    if not path.exists():
+        raise UsageError(f"{who}: output folder {path} does not exist")
+    if not path.is_dir():
+        raise UsageError(f"{who}: {path} is not a folder")
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"{who}: output folder {path} is not writable")
 
 
 def make_output_dir(path: Path) -> None:
@@ -102,20 +125,16 @@ def warn(scene, args) -> None:
 # --- render / shots ---------------------------------------------------------------------------------
 
 def cmd_render(args) -> int:
-    from .images import write_png
     from .renderer import Renderer
     from .scene import load_scene
 
     out = Path(args.output)
     scene = sized(load_scene(args.scene), args)
-    check_output_dir(out)
+    check_output_file(out)
     warn(scene, args)
     ctx = open_context(args)
     img = Renderer(ctx).render(scene, upload=args.upload)
-    try:
-        write_png(out, img)
-    except OSError as e:
-        raise UsageError(f"{out}: cannot write output ({e.strerror})") from None
+    write_output_png(out, img)
     print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]})")
     return 0
 
@@ -145,6 +164,12 @@ def cmd_shots(args) -> int:
     files = scene_files(args.scenes)
     if not files:
         raise UsageError(f"no scene files found in {SCENE_DIR}")
+    targets = {}
+    for path in files:
+        other = targets.setdefault(output_name(path, out_dir), path)
+        if other is not path:
+            raise UsageError(f"{path}: would overwrite the output of {other} "
+                             f"({output_name(path, out_dir)}); render them into separate folders")
     ctx = open_context(args)
     renderer = Renderer(ctx)
     failed = 0
@@ -167,14 +192,25 @@ def cmd_shots(args) -> int:
             failed += 1
             print(f"{tag} error: {path}: cannot write output {target} ({e.strerror})", file=sys.stderr,
                   flush=True)
+        except Exception as e:  # one broken scene must not stop the batch or print a traceback
+            failed += 1
+            first = (str(e).strip().splitlines() or [""])[0]
+            print(f"{tag} error: {path}: {type(e).__name__}: {first}", file=sys.stderr, flush=True)
     print(f"{len(files) - failed} of {len(files)} scenes rendered to {out_dir}")
     return 1 if failed else 0
 
 
 # --- parser -----------------------------------------------------------------------------------------
 
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2), like every other error of this tool."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m app",
+    p = Parser(prog="python -m app",
                                 description="Direct3D 9 fixed-function lighting on OpenGL: render scene "
                                             "files, check them against a NumPy reference, diff images.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")

@@ -61,9 +61,13 @@ def _egl_device_index(device: str) -> Optional[int]:
         raise ContextError("--device software: no EGL device with EGL_MESA_device_software "
                            "(Mesa's llvmpipe; install: " + PACKAGES["egl"] + ")")
     try:
-        return int(device)
+        index = int(device)
     except ValueError:
         raise ContextError(f"--device must be auto, software or a device index, got {device!r}") from None
+    count = len(egl_devices())
+    if not 0 <= index < count:
+        raise ContextError(f"--device {index}: there are {count} EGL devices (indices 0..{count - 1})")
+    return index
 
 
 def create_egl_context(device: str = "auto") -> moderngl.Context:
@@ -159,11 +163,20 @@ def create_context(backend: str = "auto", device: str = "auto") -> moderngl.Cont
     """A headless GL 3.3+ context: EGL, OSMesa, or (auto) the first of those that works."""
     if backend not in BACKENDS:
         raise ContextError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    order = ["egl", "osmesa"] if backend == "auto" else [backend]
+    if backend != "auto":
+        order = [backend]
+    elif device in (None, "auto"):
+        order = ["egl", "osmesa"]
+    else:
+        order = ["egl"]   # --device names an EGL device: no quiet fall-back to OSMesa
     tried = []
     for b in order:
         try:
             return create_egl_context(device) if b == "egl" else create_osmesa_context()
+        except ContextError as e:   # our own message (e.g. no such device) says it all
+            if len(order) == 1:
+                raise
+            tried.append(f"{b}: {e}")
         except Exception as e:  # the GL libraries report failures as plain Exceptions
             msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             tried.append(f"{b}: {msg}")

@@ -685,7 +685,7 @@ def after_frame(state: LabState, view: LabView, scene_path, say=print) -> Option
 
 
 def cmd_lab(args) -> int:
-    from .cli import UsageError, check_output_dir, warn
+    from .cli import check_output_dir, check_output_file, warn
     from .contexts import ContextError, GlfwError, create_window
     from .scene import load_scene
 
@@ -694,10 +694,8 @@ def cmd_lab(args) -> int:
     height = args.height or scene.target.height
     shot = Path(args.screenshot) if args.screenshot else None
     if shot is not None:
-        check_output_dir(shot)
+        check_output_file(shot)
     shot_dir = Path(args.shot_dir)
-    if not shot_dir.is_dir():
-        raise UsageError(f"--shot-dir {shot_dir}: no such folder")
     check_output_dir(shot_dir)
     warn(scene, args)
     state = LabState(scene, shot_dir=shot_dir)
@@ -711,7 +709,8 @@ def cmd_lab(args) -> int:
         raise ContextError(f"no window: {e}") from None
     except Exception as e:   # moderngl.create_context reports failures as plain Exceptions
         glfw.terminate()
-        raise ContextError(f"no GL 3.3 context in the window: {str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__}") from None
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise ContextError(f"no GL 3.3 context in the window: {first}") from None
     view = None
     try:
         def on_key(win, key, scancode, action, mods):

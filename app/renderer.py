@@ -185,12 +185,10 @@ class Renderer:
 
     def _scene_draws(self, scene: Scene, upload: str) -> list:
         """The frame's draws; for static buffers the last scene's are kept, so its blocks are made and
-        uploaded once, and a new scene releases the old scene's buffers."""
+        uploaded once."""
         if upload != "static":
             return frame_draws(scene)
         if self._frame[0] is not scene:
-            for draw in self._frame[1]:
-                self._release_buffers(self._static.pop(id(draw), None))
             self._frame = (scene, frame_draws(scene))
         return self._frame[1]
 
@@ -252,7 +250,8 @@ class Renderer:
         fbo.depth_mask = True
         fbo.clear(*d3d.d3dcolor_to_rgba([scene.target.clear])[0], depth=scene.target.clear_z)
         lights = light_uniforms(scene)
-        for draw in (self._scene_draws(scene, upload) if draws is None else draws):
+        draws = self._scene_draws(scene, upload) if draws is None else draws
+        for draw in draws:
             key = self.variant_key(scene, draw, uber)
             prog = self.program(key)
             self._uniforms(prog, scene, draw, lights, key, size)
@@ -262,9 +261,12 @@ class Renderer:
             vao.render(PRIMITIVE_MODES[draw.primitive])
             vao.release()
             if upload == "up":
-                for b in buffers:
-                    if b is not None:
-                        b.release()
+                self._release_buffers((draw, buffers))
+        if upload == "static":
+            # Static buffers live as long as their draws are drawn: a frame without them frees them.
+            drawn = {id(d) for d in draws}
+            for key in [k for k in self._static if k not in drawn]:
+                self._release_buffers(self._static.pop(key))
         self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
 
     def read(self, scene: Scene) -> np.ndarray:

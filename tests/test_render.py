@@ -186,3 +186,36 @@ def test_renderer_sets_its_state_on_its_own_context():
     finally:
         a.release()
         b.release()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (("render", TERRAIN, "-o", "out.png", "--device", "fastest"), "argument --device: must be auto, software"),
+    (("render", TERRAIN), "the following arguments are required: -o/--output"),
+    (("render", TERRAIN, "-o", "out.png", "--width", "0"), "argument --width: must be in 1..16384"),
+    (("diff", "a.png", "b.png", "--max-diff", "-1"), "argument --max-diff: must be >= 0"),
+])
+def test_argument_errors_are_one_line_exit_2(tmp_path, args, fragment):
+    p = run_app(*args)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], p.stderr
+
+
+def test_render_refuses_a_folder_as_output_before_rendering(tmp_path):
+    p = run_app("render", TERRAIN, "-o", tmp_path)
+    assert p.returncode == 2 and p.stderr.strip() == f"error: {tmp_path}: is a folder; give a file name for the PNG"
+
+
+def test_device_index_out_of_range_is_named(egl):
+    with pytest.raises(ContextError, match=r"--device 7: there are \d+ EGL devices"):
+        create_context("auto", device="7")
+
+
+def test_shots_refuses_two_scenes_with_one_output(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    for d in "ab":
+        (tmp_path / d / "x.toml").write_text("[target]\nwidth = 8\nheight = 8\n")
+    p = run_app("shots", tmp_path / "a" / "x.toml", tmp_path / "b" / "x.toml", "-o", tmp_path / "out")
+    assert p.returncode == 2 and "would overwrite the output of" in p.stderr
+    assert not list((tmp_path / "out").iterdir())

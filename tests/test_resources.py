@@ -231,3 +231,13 @@ def test_renderer_release_deletes_programs_and_buffers(own_renderer, gl_context)
     assert gl.live("Framebuffer", framebuffers) == []
     assert gl.live("Renderbuffer", renderbuffers) == []
     assert r.programs == {} and r._static == {} and r._fbo is None
+
+
+def test_static_buffers_of_draws_no_longer_drawn_are_freed(own_renderer):
+    """A caller that passes new Draw objects each frame (new blocks) does not pile up buffers."""
+    r = own_renderer
+    scene = tiny(SCENES / "lab" / "blocks_flat.toml")
+    for _ in range(3):
+        r.render(scene, upload="static", draws=frame_draws(scene))
+        assert len(r._static) == 4                       # this frame's four blocks, no more
+    r.release_static()
