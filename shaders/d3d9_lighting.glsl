@@ -57,7 +57,7 @@ uniform ivec4 u_sources;             // diffuse, specular, ambient, emissive mat
 #define SOURCES ivec4(DIFFUSE_SOURCE, SPECULAR_SOURCE, AMBIENT_SOURCE, EMISSIVE_SOURCE)
 #endif
 
-struct Sums { vec3 ambient; vec3 diffuse; vec3 specular; };
+struct Sums { vec3 ambient; vec3 diffuse; vec4 specular; };   // specular keeps Ls.a: colour1 = Cs·S
 
 // D3D9 treats 0·x as 0 even for x = inf (its legacy multiply), where IEEE gives NaN. Keeping every
 // factor that can blow up (1/Atten, pow) and every light sum finite gives the same saturated result with
@@ -66,6 +66,7 @@ struct Sums { vec3 ambient; vec3 diffuse; vec3 specular; };
 float finite_rcp(float x) { return x > 0.0 ? min(1.0 / x, D3D_FLT_MAX) : D3D_FLT_MAX; }
 float finite_pow(float x, float y) { return min(pow(x, y), D3D_FLT_MAX); }
 vec3 finite3(vec3 v) { return clamp(v, vec3(-D3D_FLT_MAX), vec3(D3D_FLT_MAX)); }
+vec4 finite4(vec4 v) { return clamp(v, vec4(-D3D_FLT_MAX), vec4(D3D_FLT_MAX)); }
 
 vec4 material_color(int source, vec4 material, vec4 color1, vec4 color2)
 {
@@ -100,7 +101,7 @@ void add_light(int i, vec3 P, vec3 N, vec3 L, float scale, inout Sums s)
         if (!(NdotH > 0.0)) return;
         factor = u_mat_power == 0.0 ? 1.0 : finite_pow(NdotH, u_mat_power);
     }
-    s.specular += u_light_specular[i].rgb * (factor * scale);
+    s.specular += u_light_specular[i] * (factor * scale);
 }
 
 void directional_light(int i, vec3 P, vec3 N, inout Sums s)
@@ -152,7 +153,7 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
         float len = length(N);
         N = len > 0.0 ? N / len : vec3(0.0);        // normalize(vec3(0)) would be NaN
     }
-    Sums s = Sums(vec3(0.0), vec3(0.0), vec3(0.0));
+    Sums s = Sums(vec3(0.0), vec3(0.0), vec4(0.0));
 #if UBER
     for (int i = 0; i < 8; ++i) {
         if (i >= u_light_count) break;
@@ -165,7 +166,7 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
 #endif
     s.ambient = finite3(s.ambient);                 // sums of huge Atten overflow to inf
     s.diffuse = finite3(s.diffuse);
-    s.specular = finite3(s.specular);
+    s.specular = finite4(s.specular);
     ivec4 src = SOURCES;
     vec4 Cd = material_color(src.x, u_mat_diffuse, vdiffuse, vspecular);
     vec4 Cs = material_color(src.y, u_mat_specular, vdiffuse, vspecular);
@@ -173,5 +174,5 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
     vec4 Ce = material_color(src.w, u_mat_emissive, vdiffuse, vspecular);
     vec3 rgb = Ce.rgb + Ca.rgb * u_global_ambient.rgb + Ca.rgb * s.ambient + Cd.rgb * s.diffuse;
     color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);
-    color1 = STATE_SPECULAR ? clamp(vec4(Cs.rgb * s.specular, 0.0), 0.0, 1.0) : vspecular;
+    color1 = STATE_SPECULAR ? clamp(Cs * s.specular, 0.0, 1.0) : vspecular;
 }

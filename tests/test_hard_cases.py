@@ -83,7 +83,7 @@ def d3d9_vertex(scene, draw, i):
     N = (v["normal"].astype(np.float64) @ d3d.normal_matrix(wv)) if fvf.normal else np.zeros(3)
     if st.normalizenormals:
         N = unit(N)
-    A, D, S = np.zeros(3), np.zeros(3), np.zeros(3)
+    A, D, S = np.zeros(3), np.zeros(3), np.zeros(4)       # S keeps Ls.a: colour1 = Cs·S
     for slot in scene.enabled_lights:
         lt = slot.light
         if lt.type == "directional":
@@ -114,7 +114,7 @@ def d3d9_vertex(scene, draw, i):
                 ndh = float(np.dot(N, unit(H)))
                 if ndh > 0:
                     f = 1.0 if m.power == 0 else ndh ** m.power
-                    S = S + lmul(lt.specular[:3], lmul(f, scale))
+                    S = S + lmul(np.asarray(lt.specular, np.float64), lmul(f, scale))
 
     def color(which):
         src = d3d.material_source(st, which, fvf)
@@ -125,7 +125,7 @@ def d3d9_vertex(scene, draw, i):
     rgb = Ce[:3] + lmul(Ca[:3], Ga) + lmul(Ca[:3], A) + lmul(Cd[:3], D)
     col0 = np.append(sat(rgb), sat(Cd[3]))
     if st.specularenable:
-        col1 = np.append(sat(lmul(Cs[:3], S)), 0.0)
+        col1 = sat(lmul(Cs, S))
     else:
         col1 = c2 if c2 is not None else np.zeros(4)
     return col0, col1

@@ -219,3 +219,16 @@ def test_shots_refuses_two_scenes_with_one_output(tmp_path):
     p = run_app("shots", tmp_path / "a" / "x.toml", tmp_path / "b" / "x.toml", "-o", tmp_path / "out")
     assert p.returncode == 2 and "would overwrite the output of" in p.stderr
     assert not list((tmp_path / "out").iterdir())
+
+
+def test_colour1_is_cs_times_s_alpha_included(egl):
+    """colour1 = Cs·S with S's alpha too (spec): Cs.a 0.5 times Ls.a 0.8 at N·H = 1 is 0.4. The alpha
+    never reaches a pixel, but the read-back API gives the spec's whole colour."""
+    sc = {"render_state": {"specularenable": True, "localviewer": False},
+          "material": {"specular": [1.0, 1.0, 1.0, 0.5], "power": 1.0},
+          "light": [{"type": "directional", "specular": [1.0, 0.5, 0.5, 0.8], "direction": [0.0, 0.0, 1.0]}],
+          "draw": [{"fvf": "xyz|normal", "positions": [[-1.0, -1.0, 1.0], [-1.0, 1.0, 1.0], [1.0, -1.0, 1.0]],
+                    "normals": [[0.0, 0.0, -1.0]] * 3}]}
+    s = parse_scene(sc, "c1.toml")
+    _, c1 = Renderer(egl).vertex_colors(s, s.items[0])
+    np.testing.assert_allclose(c1, [[1.0, 0.5, 0.5, 0.4]] * 3, atol=1e-6)
