@@ -438,15 +438,6 @@ def _status(args, msg: str) -> None:
         print(f"bench: {msg}", file=sys.stderr, flush=True)
 
 
-def _reference_module():
-    """app.reference if it offers render(scene) -> (image, coverage), else None."""
-    try:
-        from . import reference
-    except ImportError:
-        return None
-    return reference if callable(getattr(reference, "render", None)) else None
-
-
 # --- the run ------------------------------------------------------------------------------------------
 
 def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
@@ -582,40 +573,28 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
             note="ctx.buffer for vertices and 16-bit indices, ctx.finish, release")
 
     # GL against the NumPy reference.
-    ref = _reference_module()
-    reference_note = None
-    if ref is None:
-        reference_note = "app.reference is not available (no app.reference.render): group omitted"
-        log(reference_note)
-    else:
-        for shade in settings.reference_shades:
-            s = scenes[32, shade]
-            log(f"reference: {shade} 32 ({settings.reference_runs} run(s))")
-            secs, out = [], None
-            try:
-                for _ in range(max(1, settings.reference_runs)):
-                    t0 = time.perf_counter()
-                    out = ref.render(s)
-                    secs.append(time.perf_counter() - t0)
-            except Exception as e:     # report a broken reference instead of losing the whole run
-                reference_note = f"app.reference.render failed on {shade} 32: {type(e).__name__}: {e}"
-                log(reference_note)
-                continue
-            rimg, rcov = out
-            rimg = np.asarray(rimg, np.uint8)
-            rcov = np.asarray(rcov, bool)
-            gl_img = image_of(32, shade)
-            gl_cov = gl_img[..., 3] == 255
-            agree = agreement(rimg, gl_img, gl_cov | rcov)
-            ms = float(np.median(secs)) * 1e3
-            gl_ms = timed[f"density/{shade}/32"].ms
-            results.append({"group": "reference", "name": f"reference {shade} 32", "kind": "frame", "ms": ms,
-                            "ms_iqr": [float(np.percentile(secs, q)) * 1e3 for q in (25, 75)],
-                            "submit_ms": None, "samples": len(secs), "ratio_to_floor": ms / floor_ms,
-                            "shade": shade,
-                            "cells": 32, "ratio_to_gl": ms / gl_ms, "gl_ms": gl_ms,
-                            "max_diff_vs_gl": agree["max_diff"], "within_1lsb_vs_gl": agree["within_1lsb"],
-                            **error_stats(rimg, rcov, truth["image"], truth["covered"])})
+    from . import reference
+    for shade in settings.reference_shades:
+        s = scenes[32, shade]
+        log(f"reference: {shade} 32 ({settings.reference_runs} run(s))")
+        secs = []
+        for _ in range(max(1, settings.reference_runs)):
+            t0 = time.perf_counter()
+            out = reference.render(s)
+            secs.append(time.perf_counter() - t0)
+        rimg, rcov = out
+        gl_img = image_of(32, shade)
+        gl_cov = gl_img[..., 3] == 255
+        agree = agreement(rimg, gl_img, gl_cov | rcov)
+        ms = float(np.median(secs)) * 1e3
+        gl_ms = timed[f"density/{shade}/32"].ms
+        results.append({"group": "reference", "name": f"reference {shade} 32", "kind": "frame", "ms": ms,
+                        "ms_iqr": [float(np.percentile(secs, q)) * 1e3 for q in (25, 75)],
+                        "submit_ms": None, "samples": len(secs), "ratio_to_floor": ms / floor_ms,
+                        "shade": shade,
+                        "cells": 32, "ratio_to_gl": ms / gl_ms, "gl_ms": gl_ms,
+                        "max_diff_vs_gl": agree["max_diff"], "within_1lsb_vs_gl": agree["within_1lsb"],
+                        **error_stats(rimg, rcov, truth["image"], truth["covered"])})
 
     renderer.release()
     floor.release()
@@ -632,8 +611,6 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
         "ground_truth": {"pixels": int(truth["covered"].sum()), "unresolved": truth["unresolved"],
                          "seconds": truth["seconds"]},
         "convergence": convergence(results),
-        "reference_available": any(r["group"] == "reference" for r in results),
-        "reference_note": reference_note,
         "seconds": time.perf_counter() - t_start,
         "results": results,
     }
@@ -693,8 +670,6 @@ def markdown(report: dict) -> str:
                      f"{_fmt(r.get('submit_ms'), '.3f')} | "
                      f"{_fmt(r['mean_err'], '.3f')} | {_fmt(r.get('p99_err'), '.0f')} | {_fmt(r['max_err'], '.0f')} | {_fmt(r['psnr'], '.1f')} | "
                      f"{_note(r)} |")
-    if report.get("reference_note"):
-        lines += ["", f"Reference: {report['reference_note']}."]
     conv = report.get("convergence") or {}
     if conv:
         lines += ["", "Mean error shrinks by these factors per doubling of cells per block (8->16, 16->32, "
@@ -807,8 +782,7 @@ def plot(report: dict, width: int = 1100, height: int = 720) -> np.ndarray:
     dr.text((lx + 14, yy - 1), "per-draw upload (up)", fill=(0, 0, 0), font=f_small)
     yy += 16
     dr.polygon([(lx + 4, yy - 1), (lx + 9, yy + 4), (lx + 4, yy + 9), (lx - 1, yy + 4)], outline=(90, 90, 90))
-    dr.text((lx + 14, yy - 1), "NumPy reference (32 cells)" if report.get("reference_available")
-            else "NumPy reference: not available", fill=(0, 0, 0), font=f_small)
+    dr.text((lx + 14, yy - 1), "NumPy reference (32 cells)", fill=(0, 0, 0), font=f_small)
 
     for shade in SHADES:
         line = sorted((r for r in pts if r["group"] == "density" and r.get("shade") == shade),

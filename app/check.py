@@ -10,9 +10,7 @@ pixel move an edge by one pixel now and then).
 """
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path

@@ -370,7 +370,7 @@ def explain(scene: Scene) -> str:
         else:
             groups[gid].wheres.append(d.where)
         idx = (f"{d.index_count} indices (16-bit)" if d.indices is not None
-               else f"no indices (DrawPrimitiveUP)")
+               else "no indices (DrawPrimitiveUP)")
         st = d.render_state
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
                    f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "

@@ -9,7 +9,6 @@ bit-identical vertices for the same world point.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Optional
 
 import numpy as np

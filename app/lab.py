@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -25,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 from . import d3d
-from .scene import Block, Camera, Draw, Scene
+from .scene import Block, Draw, Scene
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENE = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"

@@ -10,7 +10,6 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import math
-from typing import Optional
 
 import moderngl
 import numpy as np
@@ -19,7 +18,7 @@ from . import d3d
 from .contexts import gl_proc_address
 from .geometry import frame_draws
 from .scene import Draw, Scene
-from .variants import VariantKey, assemble
+from .variants import SOURCE_CODES, VariantKey, assemble
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}
@@ -29,7 +28,6 @@ ATTRIBUTE_FORMATS = {"position": ("3f", "in_position"), "normal": ("3f", "in_nor
                      "diffuse": ("4f1", "in_diffuse"), "specular": ("4f1", "in_specular")}
 ATTRIBUTE_SIZES = {"3f": 12, "4f1": 4}
 LIGHT_TYPE_CODES = {"directional": 0, "point": 1, "spot": 2}
-SOURCE_CODES = {"material": 0, "color1": 1, "color2": 2}
 UPLOADS = ("up", "static")
 GL_FRONT_AND_BACK = 0x0408
 POLYGON_MODES = {"point": 0x1B00, "wireframe": 0x1B01, "solid": 0x1B02}   # D3DFILLMODE -> GL_POINT/LINE/FILL
@@ -207,12 +205,16 @@ class Renderer:
 
     # --- frames -----------------------------------------------------------------------------------
 
+    def _release_framebuffer(self) -> None:
+        if self._fbo is not None:
+            for a in (*self._fbo.color_attachments, self._fbo.depth_attachment):
+                a.release()
+            self._fbo.release()
+            self._fbo = None
+
     def _framebuffer(self, size):
         if self._fbo is None or self._fbo.size != size:
-            if self._fbo is not None:
-                for a in (*self._fbo.color_attachments, self._fbo.depth_attachment):
-                    a.release()
-                self._fbo.release()
+            self._release_framebuffer()
             self._fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4)],
                                              depth_attachment=self.ctx.depth_renderbuffer(size))
         return self._fbo
@@ -317,8 +319,4 @@ class Renderer:
         for p in self.programs.values():
             p.release()
         self.programs.clear()
-        if self._fbo is not None:
-            for a in (*self._fbo.color_attachments, self._fbo.depth_attachment):
-                a.release()
-            self._fbo.release()
-            self._fbo = None
+        self._release_framebuffer()

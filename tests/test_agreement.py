@@ -1,4 +1,4 @@
-"""Issue 5's bar on every shipped scene: GL and the NumPy reference agree on coverage (at most 0.01% of
+"""Issue 5's bar on every shipped scene (the hard cases of assets/scenes/hard/ included): GL and the NumPy reference agree on coverage (at most 0.01% of
 pixels, and only on edges) and on colour (at least 99.9% of covered pixels within 1 LSB)."""
 from pathlib import Path
 
@@ -30,7 +30,8 @@ def near_an_edge(mask: np.ndarray, coverage: np.ndarray) -> bool:
 def test_gl_agrees_with_the_reference(renderer, path):
     scene = load_scene(path)
     gl, gl_cov, _ = gl_render_with_coverage(renderer, scene)
-    ref, ref_cov = reference_render(scene)
+    with np.errstate(invalid="raise"):          # the reference must not make a NaN silently either
+        ref, ref_cov = reference_render(scene)
     result = agreement(gl, gl_cov, ref, ref_cov)
     assert result["ok"], result
     assert result["coverage_mismatch"] <= 1e-4 * gl_cov.size

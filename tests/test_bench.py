@@ -46,7 +46,7 @@ def test_stdout_is_one_json_object(bench_run):
 
 
 def test_top_level_keys(report):
-    for key in ("renderer", "floor_ms", "results", "size", "frames", "psnr_cap", "reference_available"):
+    for key in ("renderer", "floor_ms", "results", "size", "frames", "psnr_cap"):
         assert key in report
     assert isinstance(report["renderer"], str) and report["renderer"]
     assert report["quick"] is True
@@ -55,23 +55,13 @@ def test_top_level_keys(report):
 
 def test_groups_present(report):
     groups = {r["group"] for r in report["results"]}
-    assert {"density", "variants", "upload", "floor"} <= groups
-    try:
-        from app.reference import render  # noqa: F401
-        available = True
-    except ImportError:
-        available = False
-    assert report["reference_available"] is available, report.get("reference_note")
-    if available:
-        assert "reference" in groups
-        assert {r["shade"] for r in _results(report, "reference")} == {"flat", "gouraud", "perpixel"}
-        for r in _results(report, "reference"):
-            assert r["max_diff_vs_gl"] >= 0
-            # GL and the reference draw the same frame: nearly every pixel within 1 LSB (a lost
-            # provoking-vertex setting, for one, drops flat shading to about 1 %)
-            assert r["within_1lsb_vs_gl"] > 0.99, r
-    else:
-        assert "reference" not in groups and report["reference_note"]
+    assert {"density", "variants", "upload", "floor", "reference"} <= groups
+    assert {r["shade"] for r in _results(report, "reference")} == {"flat", "gouraud", "perpixel"}
+    for r in _results(report, "reference"):
+        assert r["max_diff_vs_gl"] >= 0
+        # GL and the reference draw the same frame: nearly every pixel within 1 LSB (a lost
+        # provoking-vertex setting, for one, drops flat shading to about 1 %)
+        assert r["within_1lsb_vs_gl"] > 0.99, r
 
 
 def test_every_configuration_has_time_and_error(report):
@@ -151,16 +141,6 @@ def test_files_written_and_parse(bench_run, report):
     rows = [line for line in text.splitlines() if line.startswith("| ") and "---" not in line]
     assert len(rows) == len(report["results"]) + 1
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
-
-
-def test_outputs_without_the_reference(report):
-    """With app.reference absent the group is left out and the output says so."""
-    from app.bench import markdown, plot
-    rep = {**report, "results": [r for r in report["results"] if r["group"] != "reference"],
-           "reference_available": False, "reference_note": "app.reference is not available"}
-    assert "Reference: app.reference is not available" in markdown(rep)
-    img = plot(rep)
-    assert img.ndim == 3 and img.shape[2] == 4
 
 
 # --- the ground truth itself (NumPy only, no GL) ------------------------------------------------------

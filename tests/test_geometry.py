@@ -1,10 +1,8 @@
 """The lab's grid blocks and terrain: layout, winding, the 16-bit limit and seamless joins."""
-import dataclasses
 
 import numpy as np
 import pytest
 
-from app import d3d
 from app.geometry import BLOCK_FVF, HeightField, Terrain, block_draw, block_indices, block_vertices, frame_draws
 from app.scene import Block, HeightFieldSpec, RenderState, SceneError, parse_scene
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -376,42 +375,3 @@ def test_terrain_far_vertex_data_is_small(loaded):
 def test_near_far_ratio(loaded):
     cam = loaded["terrain_far"].camera
     assert cam.far / cam.near == pytest.approx(1e6)
-
-
-# --- the independent NumPy reference agrees --------------------------------------------------------
-
-def _reference_render():
-    try:
-        from app.reference import render
-    except ImportError:
-        return None
-    return render
-
-
-def gl_coverage(renderer, scene):
-    """The GL frame and the pixels some draw wrote: rendered over two complementary clear colours."""
-    other = replace(scene, target=replace(scene.target, clear=scene.target.clear ^ 0xFFFFFFFF))
-    first = renderer.render(other)
-    img = renderer.render(scene)
-    return img, np.all(first == img, axis=2)
-
-
-@pytest.mark.skipif(_reference_render() is None, reason="app.reference.render is not there yet")
-@pytest.mark.parametrize("name", IDS)
-def test_reference_agrees(renderer, loaded, name):
-    """Coverage differs in at most 0.01% of the pixels; at least 99.9% of covered pixels within 1 LSB."""
-    scene = loaded[name]
-    gl, gl_cov = gl_coverage(renderer, scene)
-    with np.errstate(invalid="raise"):              # the reference must not make a NaN silently either
-        try:
-            ref, ref_cov = _reference_render()(scene)
-        except FloatingPointError as e:
-            pytest.fail(f"{name}: the reference hit a floating-point exception: {e}", pytrace=False)
-    total = gl_cov.size
-    mismatch = int(np.count_nonzero(gl_cov != ref_cov))
-    assert mismatch <= int(np.floor(1e-4 * total)), f"{name}: {mismatch} pixels covered by only one renderer"
-    both = gl_cov & ref_cov
-    diff = np.abs(gl.astype(int) - ref.astype(int)).max(axis=2)[both]
-    over = int(np.count_nonzero(diff > 1))
-    assert over <= int(np.floor(1e-3 * both.sum())), f"{name}: {over} of {both.sum()} pixels differ by > 1 LSB " \
-                                                      f"(max {diff.max(initial=0)})"

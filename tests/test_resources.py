@@ -9,7 +9,6 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import gc
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np

@@ -15,7 +15,6 @@ import numpy as np
 from .. import d3d
 from ..d3d import FVF, Light, Material, RenderState
 
-WHITE = np.array([1.0, 1.0, 1.0, 1.0])
 EYE_DIRECTION_INFINITE = np.array([0.0, 0.0, -1.0])   # toward the eye when LOCALVIEWER is FALSE
 
 
@@ -47,7 +46,7 @@ def view_lights(lights: Sequence, view: np.ndarray) -> list:
         lt: Light = item
         pos = np.append(np.asarray(lt.position, np.float64), 1.0) @ view
         direction = np.append(np.asarray(lt.direction, np.float64), 0.0) @ view
-        direction = _safe_normalize(direction[None, :3])[0]
+        direction = safe_normalize(direction[None, :3])[0]
         out.append(ViewLight(type=lt.type, diffuse=np.asarray(lt.diffuse, np.float64),
                              specular=np.asarray(lt.specular, np.float64),
                              ambient=np.asarray(lt.ambient, np.float64), position=pos[:3],
@@ -59,14 +58,10 @@ def view_lights(lights: Sequence, view: np.ndarray) -> list:
     return out
 
 
-def _safe_normalize(v: np.ndarray) -> np.ndarray:
+def safe_normalize(v: np.ndarray) -> np.ndarray:
     """normalize() that leaves zero vectors zero instead of producing NaN (the spec's guard)."""
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
-
-
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("...i,...i->...", a, b)
 
 
 def view_space(positions: np.ndarray, normals: Optional[np.ndarray], world: np.ndarray, view: np.ndarray,
@@ -80,7 +75,7 @@ def view_space(positions: np.ndarray, normals: Optional[np.ndarray], world: np.n
         return P, np.zeros_like(P)
     N = np.asarray(normals, np.float64) @ d3d.normal_matrix(wv)
     if normalizenormals:
-        N = _safe_normalize(N)
+        N = safe_normalize(N)
     return P, N
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from .. import d3d
 from ..geometry import frame_draws
 from . import raster
-from .lighting import shade, vertex_colors, vertex_inputs, view_lights, view_space
+from .lighting import safe_normalize, shade, vertex_colors, vertex_inputs, view_lights, view_space
 
 
 def to_unorm8(c: np.ndarray) -> np.ndarray:
@@ -159,10 +159,7 @@ def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
     v = _split(values, layout)
     if state.shademode != "perpixel":
         return np.clip(v["color"], 0.0, 1.0)
-    N = v["N"]
-    if state.normalizenormals:
-        n = np.sqrt(np.einsum("ij,ij->i", N, N))[:, None]
-        N = np.divide(N, n, out=np.zeros_like(N), where=n > 0)
+    N = safe_normalize(v["N"]) if state.normalizenormals else v["N"]
     c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.material, lights)
     return output_color(c0, c1, state.specularenable)
 

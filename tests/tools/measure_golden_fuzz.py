@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from app.compare import compare                                       # noqa: E402
+from app.images import write_text                                     # noqa: E402
 from app.goldens import GOLDEN, TOLERANCES, all_scenes, scene_name    # noqa: E402
 from app.images import read_png, write_png                            # noqa: E402
 
@@ -187,7 +188,7 @@ def main(argv=None) -> int:
             print(f"| {label} | {st['max']} | " + " | ".join(str(over(st, t)) for t in THRESHOLDS) + " |")
         print(f"\nsuggested: max_diff = {tol[name][0]}, max_pixels = {tol[name][1]}")
     if args.json:
-        args.json.write_text(json.dumps({"renderers": renderers, "vs_golden": results, "pairs": pairs,
+        write_text(args.json, json.dumps({"renderers": renderers, "vs_golden": results, "pairs": pairs,
                                          "tolerances": tol}, indent=1) + "\n")
     if args.write_tolerances:
         lines = ["# Per-scene fuzz for the goldens: measured by tests/tools/measure_golden_fuzz.py, policy in README.md.",
@@ -197,7 +198,7 @@ def main(argv=None) -> int:
                  f"max_pixels = {max((p for _, p in tol.values()), default=0)}"]
         for name, (d, p) in tol.items():
             lines += ["", f'[scene."{name}"]', f"max_diff = {d}", f"max_pixels = {p}"]
-        TOLERANCES.write_text("\n".join(lines) + "\n")
+        write_text(TOLERANCES, "\n".join(lines) + "\n")
     return 0
 
 
