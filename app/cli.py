@@ -14,9 +14,8 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .scene import SCENE_DIR, shipped_scenes
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENE_DIR = ROOT / "assets" / "scenes"
 # Modules that add their own subcommands through register(subparsers).
 COMMAND_MODULES = ("app.check", "app.compare", "app.diagnostics", "app.lab", "app.bench")
 
@@ -142,7 +141,7 @@ def cmd_render(args) -> int:
 def scene_files(paths) -> list:
     if paths:
         return [Path(p) for p in paths]
-    return sorted(SCENE_DIR.rglob("*.toml"))
+    return shipped_scenes()
 
 
 def output_name(scene_path: Path, out_dir: Path) -> Path:
@@ -240,14 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_shots)
 
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as e:
-            if e.name != name:
-                raise
-            continue
-        if hasattr(module, "register"):
-            module.register(sub)
+        importlib.import_module(name).register(sub)
     return p
 
 

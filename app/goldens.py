@@ -15,9 +15,10 @@ import numpy as np
 
 from .compare import CompareResult, compare, remove_report, write_report
 from .images import read_png, write_png
+from .scene import SCENE_DIR, shipped_scenes
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENES = ROOT / "assets" / "scenes"
+SCENES = SCENE_DIR
 GOLDEN = ROOT / "assets" / "golden"
 TOLERANCES = GOLDEN / "tolerances.toml"
 RESULTS = ROOT / "test-results" / "golden"
@@ -39,8 +40,7 @@ def scene_name(scene_path, scenes_dir=SCENES) -> str:
 
 
 def all_scenes(scenes_dir=SCENES) -> list:
-    """Every *.toml under scenes_dir, recursively, in a stable order."""
-    return sorted(Path(scenes_dir).rglob("*.toml"))
+    return shipped_scenes(scenes_dir)
 
 
 def load_tolerances(path=TOLERANCES) -> tuple:

@@ -19,6 +19,15 @@ from . import d3d
 from .d3d import FVF, Light, LightSlot, Material, RenderState
 
 
+# The scenes this project ships (renders, goldens, checks all walk the same folder).
+SCENE_DIR = Path(__file__).resolve().parent.parent / "assets" / "scenes"
+
+
+def shipped_scenes(folder: Path = SCENE_DIR) -> list:
+    """Every *.toml under `folder`, recursively, in a stable order."""
+    return sorted(Path(folder).rglob("*.toml"))
+
+
 class SceneError(Exception):
     """Bad scene input: one line naming file, table and key, and what is allowed."""
 
