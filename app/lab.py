@@ -235,17 +235,30 @@ class LabState:
     def _state(self, st: d3d.RenderState) -> d3d.RenderState:
         return st.updated(**self.overrides) if self.overrides else st
 
-    def _block(self, b: Block) -> Block:
-        if self.grid is not None and b.cells != self.grid:
-            b = replace(b, cells=self.grid, cell_width=b.cells * b.cell_width / self.grid)
-        return replace(b, render_state=self._state(b.render_state))
-
-    def _template(self) -> Block:
-        """The terrain's first block: the scene's first block at the current grid size."""
-        b = self.blocks[0]
+    def _resized(self, b: Block) -> Block:
+        """The block at the lab's grid size, its footprint (cells x cell_width) kept."""
         if self.grid is not None and b.cells != self.grid:
             b = replace(b, cells=self.grid, cell_width=b.cells * b.cell_width / self.grid)
         return b
+
+    def _block(self, b: Block) -> Block:
+        return replace(self._resized(b), render_state=self._state(b.render_state))
+
+    def _template(self) -> Block:
+        """The terrain's first block: the scene's first block at the current grid size."""
+        return self._resized(self.blocks[0])
+
+    @staticmethod
+    def _with_terrain(items, terrain: list) -> list:
+        """The scene's items with its blocks replaced by the terrain's, where the first block stood."""
+        out, placed = [], False
+        for it in items:
+            if not isinstance(it, Block):
+                out.append(it)
+            elif not placed:
+                out.extend(terrain)
+                placed = True
+        return out
 
     @property
     def terrain_blocks(self) -> list:
@@ -266,15 +279,8 @@ class LabState:
         if self.terrain is None:
             items = tuple(self._block(it) if isinstance(it, Block) else self._draw(it) for it in s.items)
         else:
-            items, placed = [], False
-            for it in s.items:
-                if isinstance(it, Block):
-                    if not placed:
-                        items.extend(self.terrain_blocks)
-                        placed = True
-                else:
-                    items.append(self._draw(it))
-            items = tuple(items)
+            items = tuple(self._with_terrain([it if isinstance(it, Block) else self._draw(it) for it in s.items],
+                                             self.terrain_blocks))
         s = replace(s, render_state=self.render_state, lights=self.lights, items=items)
         if self.moved:
             eye, at, up = (tuple(float(x) for x in v) for v in (self.rig.eye, self.rig.at, self.rig.up))
@@ -303,21 +309,13 @@ class LabState:
             if self.terrain is None:
                 self._draws = (frame_draws(scene), "up")
             else:
-                draws, cache = [], self._terrain_draws
+                cache = self._terrain_draws
                 for key in sorted(self.terrain.blocks, key=lambda k: (k[1], k[0])):
                     if key not in cache:       # keep each block's Draw, and so its static buffers
                         d = self.terrain.blocks[key]
                         cache[key] = replace(d, render_state=self._state(d.render_state)) if self.overrides else d
                 terrain = [cache[k] for k in sorted(cache, key=lambda k: (k[1], k[0]))]
-                placed = False
-                for it in scene.items:
-                    if isinstance(it, Block):
-                        if not placed:
-                            draws.extend(terrain)
-                            placed = True
-                    else:
-                        draws.append(it)
-                self._draws = (draws, "static")
+                self._draws = (self._with_terrain(scene.items, terrain), "static")
         return self._draws
 
     # --- changes ----------------------------------------------------------------------------------
