@@ -111,7 +111,12 @@ def _mul(a, b) -> np.ndarray:
 def _normalize3(v) -> np.ndarray:
     """normalize() of (3, n) vectors that leaves zero vectors zero instead of producing NaN."""
     n = np.sqrt(_dot3(v, v))
-    return np.divide(v, n, out=np.zeros(np.broadcast_shapes(np.shape(v), n.shape)), where=n > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = v / n                  # a plain divide, then zero the few zero (or NaN) lengths:
+    bad = ~(n > 0)                   # the same values as divide(where=n > 0), at less cost
+    if bad.any():
+        out[..., bad] = 0.0
+    return out
 
 
 def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Optional[np.ndarray],
@@ -135,8 +140,8 @@ def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Op
     Ce = _source("emissive", state, fvf, material, color1, color2)
     Ga = d3d.d3dcolor_to_rgba([state.ambient])[0][:, None]
 
-    A = np.zeros((4, n))
-    D = np.zeros((4, n))
+    A = np.zeros((3, n))             # ambient and diffuse alpha are never used (alpha = Cd.a)
+    D = np.zeros((3, n))
     S = np.zeros((4, n))
     power = float(material.power)
     E = _normalize3(-P) if state.localviewer else EYE_DIRECTION_INFINITE[:, None]
@@ -160,8 +165,8 @@ def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Op
                 spot[between] = ((rho[between] - cp) / (ct - cp)) ** lt.falloff
             atten = _mul(spot, atten)
         NdotL = _dot3(N, L)
-        A += _mul(lt.ambient[:, None], atten)
-        D += _mul(lt.diffuse[:, None], _mul(np.maximum(NdotL, 0.0), atten))
+        A += _mul(lt.ambient[:3, None], atten)
+        D += _mul(lt.diffuse[:3, None], _mul(np.maximum(NdotL, 0.0), atten))
         if state.specular_model == "reflect":
             # The lecture's Phong form: (E·R)^Power with R = reflect(-L, N) = 2(N·L)N - L.
             base = _dot3(E, 2.0 * NdotL * N - L)
@@ -175,7 +180,7 @@ def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Op
         S += _mul(lt.specular[:, None], _mul(factor, atten))
 
     c0 = np.empty((4, n))
-    c0[:3] = Ce[:3] + Ca[:3] * Ga[:3] + _mul(Ca[:3], A[:3]) + _mul(Cd[:3], D[:3])
+    c0[:3] = Ce[:3] + Ca[:3] * Ga[:3] + _mul(Ca[:3], A) + _mul(Cd[:3], D)
     c0[3] = Cd[3]
     c1 = _mul(Cs, S) if state.specularenable else vertex_spec
     return np.clip(c0, 0.0, 1.0).T, np.clip(np.broadcast_to(c1, (4, n)), 0.0, 1.0).T

@@ -81,10 +81,12 @@ def clip_triangles(verts: np.ndarray, width: int, height: int) -> tuple:
     slot = np.arange(MAX_POLY)[None, :]
     for p in range(6):
         d = poly[..., :4] @ planes[p]                          # (C, MAX_POLY)
+        valid = slot < n[:, None]
+        if np.all(d[valid] >= 0.0):
+            continue   # no polygon reaches outside this plane: clipping would return it unchanged
         nxt = np.where(slot + 1 < n[:, None], slot + 1, 0)
         d_next = np.take_along_axis(d, nxt, 1)
         v_next = np.take_along_axis(poly, nxt[..., None], 1)
-        valid = slot < n[:, None]
         inside = d >= 0.0
         keep_v = valid & inside
         cross = valid & (inside != (d_next >= 0.0))
@@ -175,10 +177,13 @@ def setup_triangles(verts: np.ndarray, width: int, height: int, cullmode: str,
     sel = np.nonzero(keep)[0]
     flip = (area[sel] < 0) & (not unfilled)
     perm = np.where(flip[:, None], [0, 2, 1], [0, 1, 2])
+    # One flat vertex index serves every per-vertex array (selection and reorder in one gather).
+    flat_sel = sel[:, None] * 3 + perm
+    flat_src = src[sel][:, None] * 3 + perm
 
     def pick(a):
-        return np.take_along_axis(a[sel], perm, 1)
-    attrs = np.take_along_axis(verts[src[sel], :, 4:], perm[..., None], 1)
+        return a.reshape(-1)[flat_sel]
+    attrs = verts.reshape(-1, verts.shape[2])[flat_src, 4:]
     if edges is None:
         edges = np.ones((len(verts), 3), bool)
     # Swapping vertices 1 and 2 turns edges (01, 12, 20) into (02, 21, 10): old edges 2, 1, 0.
@@ -237,11 +242,13 @@ def planes(x: np.ndarray, y: np.ndarray, values: np.ndarray) -> np.ndarray:
     return np.stack([a, b, c], axis=2)
 
 
-def depth_unorm24(z: np.ndarray) -> np.ndarray:
+def depth_unorm24(z: np.ndarray, overwrite: bool = False) -> np.ndarray:
     """Window depth to the 24-bit depth buffer as llvmpipe stores it: clamp to 0..1, scale by 2^24-1
-    in float32 and round to nearest even (so 0.5 -> 8388608 and 0.3f -> 5033164, measured)."""
-    scaled = np.clip(z, 0.0, 1.0).astype(np.float32) * np.float32(DEPTH_MAX)
-    return np.rint(scaled).astype(np.int64)
+    in float32 and round to nearest even (so 0.5 -> 8388608 and 0.3f -> 5033164, measured).
+    overwrite=True clamps `z` (a float64 temporary) in place instead of copying it."""
+    scaled = np.clip(z, 0.0, 1.0, out=z if overwrite else None).astype(np.float32)
+    scaled *= np.float32(DEPTH_MAX)
+    return np.rint(scaled, out=scaled).astype(np.int64)
 
 
 def clear_depth(clear_z: float) -> int:
@@ -306,10 +313,16 @@ def rasterize(s: Setup, width: int, height: int, chunk: int = CHUNK) -> Iterator
             continue
         za = zp[t_row, 0]
         z_lo = za * lo + zp[t_row, 1] * row + zp[t_row, 2]
-        offs = np.arange(total) - np.repeat(np.cumsum(n) - n, n)
-        z = np.repeat(z_lo, n) + np.repeat(za, n) * offs
-        depth = depth_unorm24(z)
-        yield Fragments(tri=np.repeat(t_row, n), pixel=np.repeat(row * width + lo, n) + offs, depth=depth)
+        # Per fragment: offset along its span (int32 halves the memory traffic; values are small).
+        offs = np.arange(total, dtype=np.int32)
+        offs -= np.repeat((np.cumsum(n) - n).astype(np.int32), n)
+        z = np.repeat(za, n)
+        z *= offs
+        z += np.repeat(z_lo, n)        # z_lo + za·offs, the same operations as before in place
+        pixel = np.repeat((row * width + lo).astype(np.int32), n)
+        pixel += offs
+        yield Fragments(tri=np.repeat(t_row.astype(np.int32), n), pixel=pixel,
+                        depth=depth_unorm24(z, overwrite=True))
 
 
 # --- depth test -----------------------------------------------------------------------------------------
@@ -346,20 +359,28 @@ def resolve(frags: Fragments, depth_buffer: np.ndarray, zenable: bool, zwriteena
         passing = _passes(zfunc, dep, depth_buffer[pix])
     elif zfunc in ("less", "lessequal", "greater", "greaterequal"):
         nearest = zfunc in ("less", "lessequal")
-        key_z = dep if nearest else DEPTH_MAX - dep
-        # Ties: "less"/"greater" keep the first, the "...equal" forms the last fragment.
-        tie = order if zfunc in ("less", "greater") else (n - 1 - order)
-        key = (key_z << TIE_BITS) | tie
-        best = np.full(depth_buffer.shape, np.iinfo(np.int64).max)
+        first = zfunc in ("less", "greater")
+        # One int64 key per fragment, the depth to minimise above its order, so a single min-scatter
+        # finds each pixel's winner; ties: "less"/"greater" keep the first, the "...equal" forms the
+        # last fragment.
+        key = dep.astype(np.int64) if nearest else DEPTH_MAX - dep.astype(np.int64)
+        key <<= TIE_BITS
+        key |= np.arange(n) if first else np.arange(n - 1, -1, -1)
+        none = np.iinfo(np.int64).max
+        best = np.full(depth_buffer.shape, none)
         np.minimum.at(best, pix, key)
-        upix = np.nonzero(best != np.iinfo(np.int64).max)[0]
+        upix = np.flatnonzero(best != none)
         bk = best[upix]
-        win_tie = bk & ((1 << TIE_BITS) - 1)
-        win = win_tie if zfunc in ("less", "greater") else (n - 1 - win_tie)
-        win_d = dep[win]
+        win = bk & ((1 << TIE_BITS) - 1)
+        if not first:
+            np.subtract(n - 1, win, out=win)
+        win_d = bk >> TIE_BITS          # the winner's depth comes back out of its key
+        if not nearest:
+            np.subtract(DEPTH_MAX, win_d, out=win_d)
         ok = _passes(zfunc, win_d, depth_buffer[upix])
-        upix, win = upix[ok], win[ok]
-        depth_buffer[upix] = dep[win]
+        if not ok.all():
+            upix, win, win_d = upix[ok], win[ok], win_d[ok]
+        depth_buffer[upix] = win_d
         return upix, win
     else:  # notequal with writes
         srt = np.argsort(pix, kind="stable")
@@ -396,10 +417,24 @@ def attribute_planes(s: Setup) -> np.ndarray:
 
 
 def interpolate(plane_coefs: np.ndarray, tri: np.ndarray, col: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """(M, F) perspective-correct attributes at pixel centres (col, row) of triangles `tri`."""
-    pa, pb, pc = np.take(plane_coefs, tri, axis=2)
-    v = pa * col.astype(np.float64) + pb * row.astype(np.float64) + pc
-    return v[:-1] / v[-1]
+    """(M, F) perspective-correct attributes at pixel centres (col, row) of triangles `tri`.
+
+    Evaluated as (a·col + b·row) + c, then divided by the same for 1/w (that order fixes the bits).
+    One coefficient at a time into two reused (M+1, F) buffers: fewer large temporaries, and
+    take(mode="clip") with `out` skips the buffered copy of mode="raise" (indices are valid)."""
+    m1, F = plane_coefs.shape[1], len(tri)
+    tri = np.asarray(tri, np.intp)     # take() wants intp: convert once, not once per coefficient
+    v, g = np.empty((m1, F)), np.empty((m1, F))
+    np.take(plane_coefs[0], tri, axis=1, out=v, mode="clip")
+    v *= col.astype(np.float64)
+    np.take(plane_coefs[1], tri, axis=1, out=g, mode="clip")
+    g *= row.astype(np.float64)
+    v += g
+    np.take(plane_coefs[2], tri, axis=1, out=g, mode="clip")
+    v += g
+    out = v[:-1]
+    out /= v[-1]
+    return out
 
 
 # --- wireframe and point fill modes -------------------------------------------------------------------

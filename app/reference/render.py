@@ -19,17 +19,27 @@ from . import raster
 from .lighting import safe_normalize, shade, vertex_colors, vertex_inputs, view_lights, view_space
 
 
-def to_unorm8(c: np.ndarray) -> np.ndarray:
-    """Float colour to 8 bits, round to nearest (0.5 -> 128), as the RGBA8 colour buffer stores it."""
-    return np.floor(np.clip(c, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+def to_unorm8(c: np.ndarray, overwrite: bool = False) -> np.ndarray:
+    """Float colour to 8 bits, round to nearest (0.5 -> 128), as the RGBA8 colour buffer stores it.
+
+    overwrite=True reuses `c` (a float64 temporary) for the intermediate steps instead of allocating."""
+    c = np.clip(c, 0.0, 1.0, out=c if overwrite else None)
+    c *= 255.0
+    c += 0.5
+    return np.floor(c, out=c).astype(np.uint8, order="C")
+
+
+def _as_rgba32(rgba8: np.ndarray) -> np.ndarray:
+    """(n, 4) uint8 RGBA as (n,) uint32 (same bytes), so one pixel moves as one machine word."""
+    return np.ascontiguousarray(rgba8).view(np.uint32).reshape(-1)
 
 
 def output_color(c0: np.ndarray, c1: np.ndarray, specularenable: bool) -> np.ndarray:
     """rgb = colour0.rgb + colour1.rgb (SPECULARENABLE only), saturated; alpha = colour0.a."""
-    out = np.array(c0, dtype=np.float64)
+    out = np.array(np.asarray(c0).T, dtype=np.float64)   # channel-major: shade's own layout
     if specularenable:
-        out[:, :3] += c1[:, :3]
-    return np.clip(out, 0.0, 1.0)
+        out[:3] += np.asarray(c1).T[:3]
+    return np.clip(out, 0.0, 1.0, out=out).T
 
 
 @dataclass
@@ -113,9 +123,9 @@ def draw_batch(scene, draws: list, parts: list, color, depth, covered, lights) -
         chunks = list(raster.rasterize(s, W, H))
         if not chunks:
             return
-        frags = raster.Fragments(tri=np.concatenate([f.tri for f in chunks]),
-                                 pixel=np.concatenate([f.pixel for f in chunks]),
-                                 depth=np.concatenate([f.depth for f in chunks]))
+        frags = chunks[0] if len(chunks) == 1 else raster.Fragments(
+            tri=np.concatenate([f.tri for f in chunks]), pixel=np.concatenate([f.pixel for f in chunks]),
+            depth=np.concatenate([f.depth for f in chunks]))
     elif state.fillmode == "wireframe":
         frags, values = raster.rasterize_edges(s, W, H)
     else:
@@ -128,13 +138,16 @@ def draw_batch(scene, draws: list, parts: list, color, depth, covered, lights) -
     if values is not None:
         values = values[win]
     if flat is not None:
-        rgba = np.clip(values[:, -4:] if values is not None else s.attrs[frags.tri[win], 0, -4:], 0.0, 1.0)
+        if values is not None:
+            rgba32 = _as_rgba32(to_unorm8(values[:, -4:]))
+        else:   # one colour per triangle: convert it once, then gather a word per pixel
+            rgba32 = _as_rgba32(to_unorm8(s.attrs[:, 0, -4:]))[frags.tri[win]]
     else:
         if values is None:
             row, col = np.divmod(pix, W)
             values = raster.interpolate(raster.attribute_planes(s), frags.tri[win], col, row).T
-        rgba = _fragment_colors(scene, draw, layout, values, lights)
-    color[pix] = to_unorm8(rgba)
+        rgba32 = _as_rgba32(_fragment_colors(scene, draw, layout, values, lights))
+    color.view(np.uint32).reshape(-1)[pix] = rgba32
     covered[pix] = True
 
 
@@ -154,14 +167,15 @@ def _points(parts: list, s, W: int, H: int) -> tuple:
 
 
 def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
-    """Final RGBA (float) of fragments whose interpolated attributes are `values` (F, M)."""
+    """Final RGBA8 (F, 4) of fragments whose interpolated attributes are `values` (F, M); `values` is
+    a temporary and may be overwritten."""
     state = draw.render_state
     v = _split(values, layout)
     if state.shademode != "perpixel":
-        return np.clip(v["color"], 0.0, 1.0)
+        return to_unorm8(v["color"], overwrite=True)
     N = safe_normalize(v["N"]) if state.normalizenormals else v["N"]
     c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.material, lights)
-    return output_color(c0, c1, state.specularenable)
+    return to_unorm8(output_color(c0, c1, state.specularenable), overwrite=True)
 
 
 def render(scene, draws=None) -> tuple:
@@ -173,7 +187,7 @@ def render(scene, draws=None) -> tuple:
     W, H = scene.target.width, scene.target.height
     clear = d3d.d3dcolor_bytes([scene.target.clear])[0][[2, 1, 0, 3]]
     color = np.empty((H * W, 4), np.uint8)
-    color[:] = clear
+    color.view(np.uint32).fill(clear.astype(np.uint8).view(np.uint32)[0])   # a word per pixel
     depth = np.full(H * W, raster.clear_depth(scene.target.clear_z), np.int64)
     covered = np.zeros(H * W, bool)
     lights = view_lights(scene.lights, scene.view)
