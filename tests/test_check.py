@@ -87,8 +87,7 @@ def test_check_json_is_one_object_with_the_agreement(lit_scene):
     assert result["gl_ms"] > 0 and result["reference_ms"] > 0 and result["ok"] is True
 
 
-@pytest.mark.parametrize("scene", ["lab/terrain_gouraud.toml", "lab/blocks_flat.toml",
-                                   "lab/terrain_perpixel.toml"])
+@pytest.mark.parametrize("scene", ["lab/terrain_gouraud.toml"])   # every scene: tests/test_agreement.py
 def test_check_agrees_on_the_lab_scenes(scene):
     path = ROOT / "assets" / "scenes" / scene
     if not path.is_file():
