@@ -109,30 +109,30 @@ def make_output_dir(path: Path) -> None:
     check_output_dir(path)
 
 
-def warn(scene, args) -> None:
-    """The lecture's caveats for this scene on stderr; never changes the exit code."""
+def warn(scene, args, draws=None) -> None:
+    """The lecture's caveats for this scene on stderr; never changes the exit code. `draws` (the
+    frame's, from geometry.frame_draws) saves building the blocks a second time."""
     if getattr(args, "quiet", False):
         return
-    try:
-        from .diagnostics import diagnose
-    except ImportError:
-        return
-    for d in diagnose(scene):
+    from .diagnostics import diagnose
+    for d in diagnose(scene, draws):
         print(f"warning: {scene.path}: {d}", file=sys.stderr)
 
 
 # --- render / shots ---------------------------------------------------------------------------------
 
 def cmd_render(args) -> int:
+    from .geometry import frame_draws
     from .renderer import Renderer
     from .scene import load_scene
 
     out = Path(args.output)
     scene = sized(load_scene(args.scene), args)
     check_output_file(out)
-    warn(scene, args)
+    draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
+    warn(scene, args, draws)
     ctx = open_context(args)
-    img = Renderer(ctx).render(scene, upload=args.upload)
+    img = Renderer(ctx).render(scene, upload=args.upload, draws=draws)
     write_output_png(out, img)
     print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]})")
     return 0
@@ -154,6 +154,7 @@ def output_name(scene_path: Path, out_dir: Path) -> Path:
 
 
 def cmd_shots(args) -> int:
+    from .geometry import frame_draws
     from .images import write_png
     from .renderer import Renderer
     from .scene import SceneError, load_scene
@@ -176,11 +177,12 @@ def cmd_shots(args) -> int:
         tag = f"[{i}/{len(files)}]"
         try:
             scene = sized(load_scene(path), args)
-            warn(scene, args)
+            draws = frame_draws(scene)
+            warn(scene, args, draws)
             target = output_name(path, out_dir)
             target.parent.mkdir(parents=True, exist_ok=True)
             t0 = time.perf_counter()
-            img = renderer.render(scene, upload=args.upload)
+            img = renderer.render(scene, upload=args.upload, draws=draws)
             ms = (time.perf_counter() - t0) * 1e3
             write_png(target, img)
             print(f"{tag} {path} -> {target} ({ms:.1f} ms)", flush=True)

@@ -352,7 +352,6 @@ def resolve(frags: Fragments, depth_buffer: np.ndarray, zenable: bool, zwriteena
     n = len(pix)
     if n == 0:
         return pix, pix
-    order = np.arange(n, dtype=np.int64)
     if not zenable:
         passing = np.ones(n, bool)
     elif not zwriteenable or zfunc in ("equal", "never", "always"):
