@@ -12,7 +12,7 @@ def pytest_addoption(parser):
 @pytest.fixture(scope="session")
 def gl_context():
     """One headless llvmpipe context for the whole run: creating one costs far more than a frame."""
-    from app.contexts import create_context
+    from app.gl.contexts import create_context
     ctx = create_context(backend="egl", device="software")
     yield ctx
     ctx.release()
@@ -20,7 +20,7 @@ def gl_context():
 
 @pytest.fixture(scope="session")
 def renderer(gl_context):
-    from app.renderer import Renderer
+    from app.gl.renderer import Renderer
     r = Renderer(gl_context)
     yield r
     r.release()
@@ -46,11 +46,11 @@ class Golden:
         return outcome
 
     def __call__(self, scene_path):
-        from app.goldens import scene_name
+        from app.compare.goldens import scene_name
         return self.check_image(scene_name(scene_path), self.render(scene_path))
 
 
 @pytest.fixture(scope="session")
 def golden(renderer, pytestconfig):
-    from app.goldens import GoldenStore
+    from app.compare.goldens import GoldenStore
     return Golden(renderer, GoldenStore(update=pytestconfig.getoption("--update-goldens")))

@@ -14,7 +14,7 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
-from ..geometry import frame_draws
+from ..scene import frame_draws
 from . import raster
 from .lighting import safe_normalize, shade, vertex_colors, vertex_inputs, view_lights, view_space
 

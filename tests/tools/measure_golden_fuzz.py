@@ -27,10 +27,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from app.compare import compare                                       # noqa: E402
-from app.images import write_text                                     # noqa: E402
-from app.goldens import GOLDEN, TOLERANCES, all_scenes, scene_name    # noqa: E402
-from app.images import read_png, write_png                            # noqa: E402
+from app.compare.diff import compare                                       # noqa: E402
+from app.files import write_text                                     # noqa: E402
+from app.compare.goldens import GOLDEN, TOLERANCES, all_scenes, scene_name    # noqa: E402
+from app.files import read_png, write_png                            # noqa: E402
 
 VARIANTS = {        # short label: environment (the README explains each)
     "default": {},
@@ -45,8 +45,8 @@ THRESHOLDS = (0, 1, 2, 3, 4, 8)     # report pixels with a difference above each
 
 def render_worker(out_dir: Path) -> None:
     """Render every scene into out_dir/<name>.png (run inside the configured environment)."""
-    from app.contexts import create_context, renderer_name
-    from app.renderer import Renderer
+    from app.gl.contexts import create_context, renderer_name
+    from app.gl.renderer import Renderer
     from app.scene import load_scene
     ctx = create_context(backend="egl", device="software")
     (out_dir / "renderer.txt").write_text(renderer_name(ctx) + "\n")   # before a render un-currents ctx

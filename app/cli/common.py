@@ -1,0 +1,110 @@
+"""What the commands share: argument types, the size and context options, output checks, warnings.
+
+Command modules import this one; the parser (parser.py) imports the command modules; so the arrows
+point one way.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+
+class UsageError(Exception):
+    """Bad arguments or an unwritable output path (exit 2)."""
+
+
+def add_context_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto",
+                   help="headless GL: EGL, OSMesa, or the first that works (default auto)")
+    p.add_argument("--device", type=device_arg, default="auto",
+                   help="EGL device: auto, software (Mesa llvmpipe, reproducible) or an index")
+
+
+def device_arg(text: str) -> str:
+    """--device: auto, software or a non-negative EGL device index."""
+    if text in ("auto", "software") or (text.isdigit() and len(text) < 6):
+        return text
+    raise argparse.ArgumentTypeError(f"must be auto, software or a device index, got {text!r}")
+
+
+def add_size_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--width", type=positive_int, help="override [target] width")
+    p.add_argument("--height", type=positive_int, help="override [target] height")
+
+
+def int_arg(lo: int, hi: int = None):
+    """An argparse type: an integer in lo..hi, with a message that says so."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if v < lo or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"must be in {lo}..{hi}, got {v}" if hi is not None
+                                             else f"must be >= {lo}, got {v}")
+        return v
+    return parse
+
+
+positive_int = int_arg(1, 16384)   # image sizes
+
+
+def sized(scene, args):
+    """The scene at the size the command line asks for, if it asks."""
+    w, h = getattr(args, "width", None), getattr(args, "height", None)
+    if w is None and h is None:
+        return scene
+    return scene.with_size(w or scene.target.width, h or scene.target.height)
+
+
+def open_context(args):
+    from ..gl.contexts import create_context
+    return create_context(backend=args.backend, device=args.device)
+
+
+def check_output_file(path: Path) -> None:
+    """Refuse early (before any rendering) an output file that cannot be written."""
+    if path.is_dir():
+        raise UsageError(f"{path}: is a folder; give a file name for the PNG")
+    check_output_dir(path.parent, for_file=path)
+
+
+def write_output_png(path: Path, img) -> None:
+    """write_png, with a failure named after the output (not its temporary file)."""
+    from ..files import write_png
+    try:
+        write_png(path, img)
+    except OSError as e:
+        raise UsageError(f"{path}: cannot write output ({e.strerror})") from None
+
+
+def check_output_dir(path: Path, for_file: Path = None) -> None:
+    """Refuse early (before any rendering) an output folder that cannot be written."""
+    who = for_file or path
+    if not path.exists():
+        raise UsageError(f"{who}: output folder {path} does not exist")
+    if not path.is_dir():
+        raise UsageError(f"{who}: {path} is not a folder")
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"{who}: output folder {path} is not writable")
+
+
+def make_output_dir(path: Path) -> None:
+    """Create an output folder (and parents) or refuse it with one line, before any work is done."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"{path}: cannot create output folder ({e.strerror})") from None
+    check_output_dir(path)
+
+
+def warn(scene, args, draws=None) -> None:
+    """The lecture's caveats for this scene on stderr; never changes the exit code. `draws` (the
+    frame's, from scene.frame_draws) saves building the blocks a second time."""
+    if getattr(args, "quiet", False):
+        return
+    from ..diagnostics import diagnose
+    for d in diagnose(scene, draws):
+        print(f"warning: {scene.path}: {d}", file=sys.stderr)

@@ -1,0 +1,56 @@
+"""`python -m app COMMAND`: the parser and the one place where errors become exit codes.
+
+Exit codes: 0 success; 1 a check or comparison failed (or, for shots, some scene failed); 2 bad input
+(scene file, arguments, output path); 3 no usable OpenGL context. Errors are one line on stderr, never a
+traceback. Each command lives in its own module here and adds itself with register(subparsers).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from . import bench, check, diff, explain, lab, render
+from .common import UsageError
+
+COMMANDS = (render, check, diff, explain, lab, bench)   # the order of --help
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2), like every other error of this tool."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(prog="python -m app",
+               description="Direct3D 9 fixed-function lighting on OpenGL: render scene files, check them "
+                           "against a NumPy reference, diff images.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    for module in COMMANDS:
+        module.register(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    from ..gl.contexts import ContextError
+    from ..scene import SceneError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (SceneError, UsageError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ContextError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 3
+    except OSError as e:
+        print(f"error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130

@@ -1,0 +1,250 @@
+"""Explain the frame: the lecture's caveats as diagnostics, and what the renderer will do for a scene.
+
+`diagnose(scene)` looks at a validated scene (no GL) for the mistakes the lecture warns about (its last
+slide, "주의사항") and a few more that leave a light or a colour without effect. Each diagnostic is one
+line: where (the table, e.g. draw[0], block[2], light[1], [target] clear), what is wrong, why it matters
+and what to change. `render` and `shots` print them as warnings; `explain` prints them together with
+the vertex formats, the lights in view space, the live terms of the lighting equation and the shader
+variants, which is "model only what a scene needs" made visible.
+
+Every per-vertex check is vectorised with NumPy over the frame's vertices in view space, where D3D9
+lights them (P = position·World·View, lights moved by View only).
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from .. import d3d
+from ..scene import Draw, Scene, frame_draws
+
+NORMAL_TOLERANCE = 1e-3        # |length - 1| above this is "not unit length"
+SUGGESTED_AMBIENT = 0x000F0F0F  # the lecture's minimum global ambient
+SOURCE_NAMES = {"material": "material", "color1": "vertex diffuse (color1)",
+                "color2": "vertex specular (color2)"}
+
+
+# --- helpers ----------------------------------------------------------------------------------------
+
+def rgb_zero(color) -> bool:
+    return not np.any(np.asarray(color, dtype=np.float64)[:3])
+
+
+def ambient_rgb(dword: int) -> tuple:
+    return tuple(d3d.d3dcolor_to_rgba([dword])[0][:3])
+
+
+def fmt(x: float) -> str:
+    return f"{float(x):.6g}"
+
+
+def fmt_vec(v) -> str:
+    return "(" + ", ".join(fmt(x) for x in v) + ")"
+
+
+def _used_vertices(draw: Draw) -> np.ndarray:
+    """The vertices the draw call actually references (all of them for DrawPrimitiveUP)."""
+    if draw.indices is None:
+        return draw.vertices[: draw.index_count]
+    return draw.vertices[np.unique(draw.indices)]
+
+
+def _view_positions(draw: Draw, view: np.ndarray) -> np.ndarray:
+    """(N, 3) float64 view-space positions of the draw's referenced vertices: position·World·View."""
+    wv = draw.world @ view
+    p = _used_vertices(draw)["position"].astype(np.float64)
+    return p @ wv[:3, :3] + wv[3, :3]
+
+
+def join(wheres: list) -> str:
+    return ", ".join(wheres)
+
+
+def _merge(pairs: list) -> list:
+    """(where, body) pairs to lines; identical bodies (e.g. four blocks with the same problem) share one."""
+    order, groups = [], {}
+    for where, body in pairs:
+        if body not in groups:
+            groups[body] = []
+            order.append(body)
+        if where not in groups[body]:
+            groups[body].append(where)
+    return [f"{join(groups[b])}: {b}" for b in order]
+
+
+def vertex_colors_zero(draw: Draw, source: str) -> bool:
+    field = {"color1": "diffuse", "color2": "specular"}[source]
+    rgba = d3d.d3dcolor_to_rgba(_used_vertices(draw)[field])
+    return not np.any(rgba[:, :3])
+
+
+def color_source_zero(scene: Scene, draw: Draw, which: str) -> bool:
+    """True when the colour D3D9 takes Cd/Ca/Ce/Cs from is black (rgb) for every vertex of the draw."""
+    src = d3d.material_source(draw.render_state, which, draw.fvf)
+    if src == "material":
+        return rgb_zero(getattr(scene.material, which))
+    return vertex_colors_zero(draw, src)
+
+
+def _origin_of_world(scene: Scene, draw: Draw) -> str:
+    """Which table a draw's world matrix comes from."""
+    own = not np.array_equal(draw.world[:3, :3], scene.world[:3, :3])
+    return "its own world" if own else "transform.world"
+
+
+def _scale_factors(m3: np.ndarray) -> np.ndarray:
+    return np.linalg.svd(np.asarray(m3, dtype=np.float64)[:3, :3], compute_uv=False)
+
+
+# --- the diagnostics ----------------------------------------------------------------------------------
+
+def diagnose(scene: Scene, draws: Optional[list] = None) -> list:
+    """One line per problem, each naming where, what, why and what to change. Empty for a sound scene."""
+    draws = frame_draws(scene) if draws is None else draws
+    lit = [d for d in draws if d.render_state.lighting]
+    lines: list = []
+    lines += _missing_normals(lit)
+    lines += _black_material(scene, lit)
+    lines += _black_frame(scene, lit)
+    lines += _black_clear(scene, lit)
+    lines += _unnormalised(scene, lit)
+    lines += _specular_off(scene, lit)
+    lines += _lights_missing_geometry(scene, lit)
+    return lines
+
+
+def _missing_normals(lit: list) -> list:
+    pairs = []
+    for d in lit:
+        if not d.fvf.normal:
+            pairs.append((d.where, f"lighting is on but the vertex format {d.fvf.name} has no normal; N = 0, "
+                                   "so lights add no diffuse or specular (only ambient and emissive) and the "
+                                   "draw renders dark; add normal to fvf (and give normals), or set "
+                                   "render_state.lighting = false"))
+    return _merge(pairs)
+
+
+def _black_material(scene: Scene, lit: list) -> list:
+    pairs = []
+    for d in lit:
+        srcs = [d3d.material_source(d.render_state, w, d.fvf) for w in ("diffuse", "ambient", "emissive")]
+        if all(s == "material" for s in srcs) and all(
+                rgb_zero(getattr(scene.material, w)) for w in ("diffuse", "ambient", "emissive")):
+            pairs.append((d.where, "lighting is on, the diffuse, ambient and emissive colours all come from "
+                                   "[material] (no vertex colour source) and [material] diffuse, ambient and "
+                                   "emissive are zero (D3D9's default material, as if SetMaterial was never "
+                                   "called), so the draw renders black; set [material] diffuse/ambient "
+                                   "(e.g. [1.0, 1.0, 1.0, 1.0])"))
+    return _merge(pairs)
+
+
+def _black_frame(scene: Scene, lit: list) -> list:
+    if scene.enabled_lights or not lit:
+        return []
+    black = [d.where for d in lit
+             if rgb_zero(ambient_rgb(d.render_state.ambient)) and color_source_zero(scene, d, "emissive")]
+    if not black:
+        return []
+    disabled = [f"light[{s.index}]" for s in scene.lights if not s.enabled]
+    hint = (f" or enable {', '.join(disabled)} (enabled = true)" if disabled else "")
+    what = "the frame will be black" if len(black) == len(lit) else "these draws will be black"
+    return [f"{join(black)}: no enabled light, render_state.ambient = 0x00000000 and a zero emissive colour: "
+            f"{what} (colour0 = Ce + Ca·Ga + Ca·A + Cd·D has every term zero); add an enabled [[light]]{hint}, "
+            f"or set render_state.ambient = 0x{SUGGESTED_AMBIENT:08X}"]
+
+
+def _black_clear(scene: Scene, lit: list) -> list:
+    if scene.target.clear & 0x00FFFFFF or not lit:
+        return []
+    return [f"[target] clear: the clear colour 0x{scene.target.clear:08X} is black while lighting is on; "
+            "unlit or wrongly lit geometry is black too and cannot be told from the background; "
+            "set [target] clear to a non-black colour (e.g. 0xFF303848)"]
+
+
+def _unnormalised(scene: Scene, lit: list) -> list:
+    pairs = []
+    for d in lit:
+        if not d.fvf.normal or d.render_state.normalizenormals:
+            continue
+        n = _used_vertices(d)["normal"].astype(np.float64)
+        length = np.linalg.norm(n, axis=1)
+        nonzero = length > 0
+        off = nonzero & (np.abs(length - 1.0) > NORMAL_TOLERANCE)
+        if off.any():
+            pairs.append((d.where, f"{int(off.sum())} of {len(n)} normals are not unit length (lengths "
+                                   f"{fmt(length[off].min())}..{fmt(length[off].max())}) and "
+                                   "NORMALIZENORMALS is off; D3D9 lights them as given, so diffuse and "
+                                   "specular are scaled by the wrong amount; give unit normals or set "
+                                   "render_state.normalizenormals = true"))
+        wv = d.world @ scene.view
+        nm = d3d.normal_matrix(wv)
+        s = _scale_factors(nm)
+        if np.any(np.abs(s - 1.0) > NORMAL_TOLERANCE):
+            sources = [src for src, m in ((_origin_of_world(scene, d), d.world), ("transform.view", scene.view))
+                       if np.any(np.abs(_scale_factors(m[:3, :3]) - 1.0) > NORMAL_TOLERANCE)]
+            src = " and ".join(sources) or "World·View"
+            span = fmt(s.min()) if np.isclose(s.min(), s.max()) else f"{fmt(s.min())}..{fmt(s.max())}"
+            pairs.append((d.where, f"World·View scales (from {src}), so its inverse transpose turns unit "
+                                   f"normals into length {span} and NORMALIZENORMALS is off; "
+                                   "lighting comes out too dark or too bright; set "
+                                   "render_state.normalizenormals = true (or take the scale out of the "
+                                   "matrix)"))
+    return _merge(pairs)
+
+
+def _specular_off(scene: Scene, lit: list) -> list:
+    off = [d.where for d in lit if not d.render_state.specularenable]
+    if not off:
+        return []
+    tables = []
+    if not rgb_zero(scene.material.specular):
+        tables.append("[material] specular")
+    tables += [f"light[{s.index}] specular" for s in scene.enabled_lights if not rgb_zero(s.light.specular)]
+    if not tables:
+        return []
+    return [f"{', '.join(tables)}: a specular colour is set but SPECULARENABLE is off for {join(off)}; "
+            "D3D9 then adds no highlight and the colour has no effect; "
+            "set render_state.specularenable = true (or zero the specular colours)"]
+
+
+def _lights_missing_geometry(scene: Scene, lit: list) -> list:
+    local = [s for s in scene.enabled_lights if s.light.type in ("point", "spot")]
+    if not local or not lit:
+        return []
+    view = scene.view
+    P = np.concatenate([_view_positions(d, view) for d in lit])
+    n = len(P)
+    # Per-pixel draws light interpolated positions, which can fall inside a cone or range between vertices.
+    caveat = (" (perpixel draws may still catch it between vertices)"
+              if any(d.render_state.shademode == "perpixel" for d in lit) else "")
+    lines = []
+    view_of = {v.index: v for v in d3d.view_lights(local, view)}
+    for slot in local:
+        L = slot.light
+        where = f"light[{slot.index}]"
+        delta = P - view_of[slot.index].position     # light to vertex
+        dist = np.linalg.norm(delta, axis=1)
+        nearest = float(dist.min())
+        if nearest > L.range:
+            lines.append(f"{where}: the {L.type} light's range {fmt(L.range)} reaches none of the frame's {n} "
+                         f"lit vertices (the nearest is {fmt(nearest)} away) and D3D9 cuts light off "
+                         f"beyond the range, so it lights nothing{caveat}; set {where} range >= "
+                         f"{fmt(math.ceil(nearest))} or move its position closer")
+        if L.type == "spot":
+            d = view_of[slot.index].direction
+            away = dist > 0
+            rho = (delta[away] @ d) / dist[away]
+            cos_phi = math.cos(L.phi / 2.0)
+            if rho.size and not np.any(rho > cos_phi):
+                off_axis = math.acos(float(np.clip(rho.max(), -1.0, 1.0)))
+                need = 2 * off_axis
+                widen = (f" or widen phi (phi > {fmt(need)} rad)" if need < math.pi else
+                         " (no phi up to pi reaches it from this direction)")
+                lines.append(f"{where}: the spot light's cone (phi = {fmt(L.phi)} rad, half angle "
+                             f"{fmt(math.degrees(L.phi / 2))}°) misses all {n} lit vertices of the frame (the "
+                             f"closest is {fmt(math.degrees(off_axis))}° off its axis), and D3D9 lights per "
+                             f"vertex, so it lights nothing{caveat}; aim {where} direction at the "
+                             f"geometry{widen}")
+    return lines

@@ -1,0 +1,140 @@
+"""What the renderer will do for a scene, as printable text (`explain`): the diagnostics, each draw's
+vertex format and size, the lights in view space, the live terms of the lighting equation and the
+shader variants with their GLSL #defines. It needs no GL: "model only what a scene needs" made visible.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .. import d3d
+from ..gl.variants import VariantKey
+from ..scene import Draw, Scene, frame_draws
+from .caveats import SOURCE_NAMES, ambient_rgb, color_source_zero, diagnose, fmt, fmt_vec, join, rgb_zero
+
+
+@dataclass
+class _Group:
+    key: object
+    ambient: int
+    wheres: list
+    draw: Draw
+
+
+def _light_lines(scene: Scene) -> list:
+    views = d3d.view_lights(scene.lights, scene.view)
+    out = []
+    enabled = scene.enabled_lights
+    disabled = [s for s in scene.lights if not s.enabled]
+    out.append(f"lights: {len(enabled)} enabled in view space (moved by View only; "
+               f"slots in index order){'' if not disabled else ', disabled: ' + ', '.join(f'light[{s.index}]' for s in disabled)}")
+    if not enabled:
+        out.append("  (none)")
+    for i, slot in enumerate(enabled):
+        L = slot.light
+        head = f"  light[{slot.index}] -> slot {i}: {L.type}"
+        cols = (f"diffuse {fmt_vec(L.diffuse)}, specular {fmt_vec(L.specular)}, ambient {fmt_vec(L.ambient)}")
+        if L.type == "directional":
+            out.append(f"{head}, direction {fmt_vec(views[i].direction)} (L = -direction), {cols}")
+            continue
+        att = (f"attenuation 1/({fmt(L.attenuation0)} + {fmt(L.attenuation1)}·d + {fmt(L.attenuation2)}·d²)")
+        line = f"{head}, position {fmt_vec(views[i].position)}"
+        if L.type == "spot":
+            line += f", direction {fmt_vec(views[i].direction)}"
+        line += f", range {fmt(L.range)}, {att}"
+        if L.type == "spot":
+            ct, cp, fo = views[i].cos_half_theta, views[i].cos_half_phi, L.falloff
+            line += (f", cone theta {fmt(L.theta)} rad ({fmt(math.degrees(L.theta))}°) / phi {fmt(L.phi)} rad "
+                     f"({fmt(math.degrees(L.phi))}°): cos(theta/2) {fmt(ct)}, cos(phi/2) {fmt(cp)}, "
+                     f"falloff {fmt(fo)}")
+        out.append(f"{line}, {cols}")
+    return out
+
+
+def _term_lines(scene: Scene, g: _Group) -> list:
+    key, d, st, m = g.key, g.draw, g.draw.render_state, scene.material
+    if not key.lighting:
+        c0 = "vertex diffuse" if d.fvf.diffuse else "white (no diffuse in the format)"
+        c1 = "vertex specular" if d.fvf.specular else "0"
+        return [f"    unlit: colour0 = {c0}, colour1 = {c1}"
+                f"{' (added: specularenable)' if st.specularenable else ' (not added: specularenable off)'}"]
+    lights = [s.light for s in scene.enabled_lights]
+    Cd, Cs, Ca, Ce = key.sources
+    ga = ambient_rgb(st.ambient)
+
+    def src(name, which):
+        if name == "material":
+            return f"[material] {which} {fmt_vec(getattr(m, which))}"
+        return SOURCE_NAMES[name]
+
+    def live(flag, why_not):
+        return "live" if flag else f"dead ({why_not})"
+
+    zero = lambda which: color_source_zero(scene, d, which)
+    light_amb = any(not rgb_zero(L.ambient) for L in lights)
+    amb_ok = not zero("ambient") and (not rgb_zero(ga) or light_amb)
+    amb_why = ("Ca is zero" if zero("ambient") else "Ga is zero and no light has ambient")
+    dif_ok = d.fvf.normal and any(not rgb_zero(L.diffuse) for L in lights) and not zero("diffuse")
+    dif_why = ("no normal in the format" if not d.fvf.normal else
+               "no enabled light with diffuse" if not any(not rgb_zero(L.diffuse) for L in lights) else
+               "Cd is zero")
+    spec_lights = any(not rgb_zero(L.specular) for L in lights)
+    spec_ok = key.specular and d.fvf.normal and spec_lights and not zero("specular")
+    spec_why = ("specularenable off" if not st.specularenable else "no normal in the format"
+                if not d.fvf.normal else "no enabled light with specular" if not spec_lights else "Cs is zero")
+    emi_ok = not zero("emissive")
+    out = [
+        f"    ambient  Ca·(Ga + ΣLa·Atten·Spot): {live(amb_ok, amb_why)}; Ca = {src(Ca, 'ambient')}, "
+        f"Ga = render_state.ambient 0x{st.ambient:08X}",
+        f"    diffuse  Cd·ΣLd·max(N·L,0)·Atten·Spot: {live(dif_ok, dif_why)}; Cd = {src(Cd, 'diffuse')}",
+    ]
+    if key.specular:
+        form = "(N·H)^Power, halfway" if key.specular_model == "halfway" else "(E·R)^Power, reflect"
+        view_s = "local viewer" if key.localviewer else "non-local viewer"
+        out.append(f"    specular Cs·ΣLs·{form}, {view_s}, Power {fmt(m.power)}: {live(spec_ok, spec_why)}; "
+                   f"Cs = {src(Cs, 'specular')}")
+    else:
+        out.append(f"    specular: dead (specularenable off; colour1 = "
+                   f"{'vertex specular, unlit' if d.fvf.specular else '0'})")
+    out.append(f"    emissive Ce: {live(emi_ok, 'Ce is zero')}; Ce = {src(Ce, 'emissive')}")
+    out.append(f"    normals: {'normalized (normalizenormals)' if key.normalizenormals else 'used as given'}"
+               if d.fvf.normal else "    normals: none (N = 0)")
+    return out
+
+
+def explain(scene: Scene) -> str:
+    """The diagnostics plus what the renderer will do for this scene, as printable text."""
+    draws = frame_draws(scene)
+    out = [f"scene: {scene.path}",
+           f"target: {scene.target.width}x{scene.target.height}, clear 0x{scene.target.clear:08X}"]
+    diags = diagnose(scene, draws)
+    out.append(f"diagnostics: {len(diags) or 'none'}")
+    out += [f"  warning: {d}" for d in diags]
+
+    types = [s.light.type for s in scene.enabled_lights]
+    groups: list = []
+    out.append(f"draws: {len(draws)} (file order, blocks as indexed triangle lists)")
+    for d in draws:
+        key = VariantKey.for_draw(d.fvf, d.render_state, types)
+        gid = next((i for i, g in enumerate(groups) if g.key == key and g.ambient == d.render_state.ambient),
+                   None)
+        if gid is None:
+            groups.append(_Group(key=key, ambient=d.render_state.ambient, wheres=[d.where], draw=d))
+            gid = len(groups) - 1
+        else:
+            groups[gid].wheres.append(d.where)
+        idx = (f"{d.index_count} indices (16-bit)" if d.indices is not None
+               else "no indices (DrawPrimitiveUP)")
+        st = d.render_state
+        out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
+                   f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
+                   f"{st.shademode}, lighting {'on' if st.lighting else 'off'}; variant #{gid + 1}")
+    out += _light_lines(scene)
+    out.append(f"shader variants: {len(groups)}")
+    for i, g in enumerate(groups, 1):
+        out.append(f"  #{i} {g.key.label}  ({join(g.wheres)})")
+        out.append("    terms:")
+        out += ["  " + t for t in _term_lines(scene, g)]
+        out.append("    GLSL:")
+        out += [f"      #define {k} {v}" for k, v in g.key.defines().items()]
+    return "\n".join(out) + "\n"

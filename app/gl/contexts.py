@@ -1,0 +1,234 @@
+"""OpenGL contexts: headless EGL, headless OSMesa, and a glfw window.
+
+All three end in a moderngl.Context of at least GL 3.3 core, so the renderer never knows which one it
+got. EGL is glcontext's backend (surfaceless device platform, no display); OSMesa is a small ctypes loader
+for Mesa builds that still ship libOSMesa. With several EGL devices (a GPU beside Mesa's software device)
+`device="software"` picks llvmpipe so screenshots are reproducible.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+from typing import Optional
+
+import moderngl
+
+GL_REQUIRE = 330
+BACKENDS = ("auto", "egl", "osmesa")
+PACKAGES = {"egl": "libegl1 libegl-mesa0 libgl1-mesa-dri", "osmesa": "libosmesa6"}
+
+
+class ContextError(RuntimeError):
+    """No usable GL context: says what was tried and which package to install."""
+
+
+# --- EGL ----------------------------------------------------------------------------------------------
+
+EGL_EXTENSIONS = 0x3055
+
+
+def egl_devices() -> list:
+    """[(index, extension string)] of the EGL devices glcontext can open, via EGL_EXT_device_enumeration."""
+    name = ctypes.util.find_library("EGL")
+    if not name:
+        raise ContextError("libEGL not found (install: " + PACKAGES["egl"] + ")")
+    egl = ctypes.CDLL(name)
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    q = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+    s = egl.eglGetProcAddress(b"eglQueryDeviceStringEXT")
+    if not q or not s:
+        return []
+    query = ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
+                             ctypes.POINTER(ctypes.c_int))(q)
+    string = ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int)(s)
+    n = ctypes.c_int(0)
+    if not query(0, None, ctypes.byref(n)) or n.value <= 0:
+        return []
+    devs = (ctypes.c_void_p * n.value)()
+    query(n.value, devs, ctypes.byref(n))
+    return [(i, (string(devs[i], EGL_EXTENSIONS) or b"").decode()) for i in range(n.value)]
+
+
+def _egl_device_index(device: str) -> Optional[int]:
+    if device in (None, "auto"):
+        return None
+    if device == "software":
+        for i, ext in egl_devices():
+            if "EGL_MESA_device_software" in ext:
+                return i
+        raise ContextError("--device software: no EGL device with EGL_MESA_device_software "
+                           "(Mesa's llvmpipe; install: " + PACKAGES["egl"] + ")")
+    try:
+        index = int(device)
+    except ValueError:
+        raise ContextError(f"--device must be auto, software or a device index, got {device!r}") from None
+    count = len(egl_devices())
+    if not 0 <= index < count:
+        raise ContextError(f"--device {index}: there are {count} EGL devices (indices 0..{count - 1})")
+    return index
+
+
+def create_egl_context(device: str = "auto") -> moderngl.Context:
+    index = _egl_device_index(device)
+    kwargs = {} if index is None else {"device_index": index}
+    return moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl", **kwargs)
+
+
+# --- OSMesa -------------------------------------------------------------------------------------------
+
+OSMESA_FORMAT, OSMESA_DEPTH_BITS, OSMESA_PROFILE, OSMESA_CORE_PROFILE = 0x22, 0x30, 0x33, 0x34
+OSMESA_CONTEXT_MAJOR_VERSION, OSMESA_CONTEXT_MINOR_VERSION = 0x36, 0x37
+GL_RGBA, GL_UNSIGNED_BYTE = 0x1908, 0x1401
+
+
+class OSMesaLoader:
+    """The loader protocol moderngl wants (load_opengl_function, enter/exit, release) over libOSMesa.
+
+    OSMesa renders into a buffer in our memory; the renderer draws into its own framebuffer object, so
+    the buffer only needs to exist, 1x1 is enough.
+    """
+
+    def __init__(self):
+        name = ctypes.util.find_library("OSMesa")
+        if not name:
+            raise ContextError("libOSMesa not found (install: " + PACKAGES["osmesa"] + ")")
+        lib = self.lib = ctypes.CDLL(name)
+        lib.OSMesaCreateContextAttribs.restype = ctypes.c_void_p
+        lib.OSMesaCreateContextAttribs.argtypes = [ctypes.POINTER(ctypes.c_int), ctypes.c_void_p]
+        lib.OSMesaMakeCurrent.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int,
+                                          ctypes.c_int]
+        lib.OSMesaGetProcAddress.restype = ctypes.c_void_p
+        lib.OSMesaGetProcAddress.argtypes = [ctypes.c_char_p]
+        lib.OSMesaDestroyContext.argtypes = [ctypes.c_void_p]
+        attribs = (ctypes.c_int * 13)(OSMESA_FORMAT, GL_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE,
+                                      OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
+                                      OSMESA_CONTEXT_MINOR_VERSION, 3, 0, 0, 0)
+        self.ctx = lib.OSMesaCreateContextAttribs(attribs, None)
+        if not self.ctx:
+            raise ContextError("OSMesaCreateContextAttribs failed for a GL 3.3 core context")
+        self.buffer = (ctypes.c_ubyte * 4)()
+        self.__enter__()
+
+    def load_opengl_function(self, name: str) -> int:
+        return self.lib.OSMesaGetProcAddress(name.encode()) or 0
+
+    def __enter__(self):
+        if not self.lib.OSMesaMakeCurrent(self.ctx, self.buffer, GL_UNSIGNED_BYTE, 1, 1):
+            raise ContextError("OSMesaMakeCurrent failed")
+
+    def __exit__(self, *args):
+        pass
+
+    def release(self):
+        if self.ctx:
+            self.lib.OSMesaDestroyContext(self.ctx)
+            self.ctx = None
+
+
+def create_osmesa_context() -> moderngl.Context:
+    loader = OSMesaLoader()
+    ctx = moderngl.create_context(require=GL_REQUIRE, context=loader)
+    # keep the loader (and its buffer) alive with the context
+    ctx.extra = {"osmesa": loader, "get_proc_address": loader.load_opengl_function}
+    return ctx
+
+
+# --- GL entry points moderngl does not wrap ----------------------------------------------------------
+
+def gl_proc_address(ctx: moderngl.Context, name: str) -> int:
+    """The address of a GL function for `ctx`'s kind of context (0 when unknown).
+
+    moderngl wraps no glPolygonMode(GL_POINT), which D3DFILL_POINT needs. A context made here records
+    how to look functions up in ctx.extra["get_proc_address"]; EGL's eglGetProcAddress (Mesa answers it
+    for core functions too) is the fallback.
+    """
+    extra = ctx.extra if isinstance(ctx.extra, dict) else {}
+    getter = extra.get("get_proc_address")
+    if getter is not None:
+        return int(getter(name) or 0)
+    lib = ctypes.util.find_library("EGL")
+    if not lib:
+        return 0
+    egl = ctypes.CDLL(lib)
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    return int(egl.eglGetProcAddress(name.encode()) or 0)
+
+
+# --- choosing -----------------------------------------------------------------------------------------
+
+def create_context(backend: str = "auto", device: str = "auto") -> moderngl.Context:
+    """A headless GL 3.3+ context: EGL, OSMesa, or (auto) the first of those that works."""
+    if backend not in BACKENDS:
+        raise ContextError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend != "auto":
+        order = [backend]
+    elif device in (None, "auto"):
+        order = ["egl", "osmesa"]
+    else:
+        order = ["egl"]   # --device names an EGL device: no quiet fall-back to OSMesa
+    tried = []
+    for b in order:
+        try:
+            return create_egl_context(device) if b == "egl" else create_osmesa_context()
+        except ContextError as e:   # our own message (e.g. no such device) says it all
+            if len(order) == 1:
+                raise
+            tried.append(f"{b}: {e}")
+        except Exception as e:  # the GL libraries report failures as plain Exceptions
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            tried.append(f"{b}: {msg}")
+    pkgs = " ".join(PACKAGES[b] for b in order)
+    raise ContextError("no headless OpenGL 3.3 context: tried " + "; ".join(tried) +
+                       f". Install the Debian packages: {pkgs}")
+
+
+def make_current(ctx: moderngl.Context) -> None:
+    """Make `ctx` current and leave it so: the one convention for the current context here.
+
+    Several contexts (EGL, OSMesa, a window) may live in one process and GL calls go to whichever is
+    current. moderngl's `with ctx:` is not used: its exit leaves no context current, whatever was
+    current before, and GL state set next (a provoking vertex) is then lost and glFinish times nothing.
+    """
+    ctx.__enter__()
+
+
+def renderer_name(ctx: moderngl.Context) -> str:
+    info = ctx.info
+    return f"{info.get('GL_RENDERER', '?')} ({info.get('GL_VERSION', '?')})"
+
+
+# --- glfw window --------------------------------------------------------------------------------------
+
+class GlfwError(RuntimeError):
+    """A glfw error, raised instead of glfw's default warning."""
+
+
+def create_window(width: int, height: int, title: str, visible: bool = True):
+    """A resizable glfw window with a GL 3.3 core context; returns (window, moderngl.Context)."""
+    import glfw
+
+    def on_error(code, description):
+        raise GlfwError(f"glfw error {code:#x}: {description.decode(errors='replace') if isinstance(description, bytes) else description}")
+
+    glfw.ERROR_REPORTING = "raise"
+    glfw.set_error_callback(on_error)
+    if not glfw.init():
+        raise GlfwError("glfw.init() failed (no display? set DISPLAY or run under Xvfb)")
+    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+    glfw.window_hint(glfw.RESIZABLE, True)
+    glfw.window_hint(glfw.VISIBLE, visible)
+    glfw.window_hint(glfw.DEPTH_BITS, 24)
+    window = glfw.create_window(int(width), int(height), title, None, None)
+    if not window:
+        glfw.terminate()
+        raise GlfwError("glfw.create_window failed")
+    glfw.make_context_current(window)
+    glfw.swap_interval(0)
+    ctx = moderngl.create_context(require=GL_REQUIRE)
+    ctx.extra = {"get_proc_address": lambda name: glfw.get_proc_address(name)}
+    return window, ctx

@@ -1,0 +1,375 @@
+"""The scene file's sections ([target], [camera], [[light]], [[draw]], [[block]], ...) parsed into the
+scene model (../shared/spec/scene-format.md), with every rule of the spec's validation list.
+
+The parsers check every key against the contract and raise SceneError with one line naming the file,
+the table and the key, so the renderers can trust what they are given and never see a NaN they did not
+make themselves.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import replace
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .. import d3d
+from ..d3d import FVF, Light, LightSlot, Material, RenderState
+from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
+from .reader import Reader, SceneError, fits_f32, one_line, read_toml, tname
+
+
+_TOP_KEYS = {"target", "transform", "camera", "render_state", "material", "light", "draw",
+             "heightfield", "block"}
+_LIGHT_FIELDS = ("type", "diffuse", "specular", "ambient", "position", "direction", "range", "falloff",
+                 "attenuation0", "attenuation1", "attenuation2", "theta", "phi")
+_ORDER_RE = re.compile(r"""^\s*\[\[\s*(["']?)(draw|block)\1\s*\]\]""", re.MULTILINE)
+
+
+def load_scene(path) -> Scene:
+    """Read and validate a scene file; any problem is a SceneError naming file, table and key."""
+    data, text = read_toml(path)
+    order = [kind for _, kind in _ORDER_RE.findall(text)]
+    return parse_scene(data, path, order=order)
+
+
+def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
+    """Validate an already-parsed TOML table. `order` lists "draw"/"block" in file order."""
+    path = Path(path)
+    r = Reader(path)
+    if not isinstance(data, dict):
+        raise SceneError(path, "", None, "a scene must be a TOML table")
+    r.no_unknown(data, _TOP_KEYS, "")
+
+    target = _target(r, r.table(data, "target", ""))
+    transform = r.table(data, "transform", "")
+    r.no_unknown(transform, {"world", "view", "projection"}, "transform")
+    world = r.matrix(transform, "world", "transform")
+    cam_t = data.get("camera")
+    camera = None
+    if cam_t is not None:
+        for k in ("view", "projection"):
+            if k in transform:
+                raise SceneError(path, "transform", k,
+                                 "give either [camera] or transform.view/projection, not both")
+        camera = _camera(r, r.table(data, "camera", ""))
+        view, projection = camera.view(), camera.projection(target.width, target.height)
+        if not fits_f32(view):
+            raise r.err("camera", "eye", "the view matrix (D3DXMatrixLookAtLH) overflows 32-bit floats")
+        if not fits_f32(projection):
+            bad = "fov_y" if not fits_f32(projection[:2, :2]) else "far"
+            raise r.err("camera", bad, "the projection (D3DXMatrixPerspectiveFovLH) overflows 32-bit floats "
+                                       f"(fov_y {camera.fov_y:g}, near {camera.near:g}, far {camera.far:g})")
+    else:
+        view, projection = r.matrix(transform, "view", "transform"), r.matrix(transform, "projection", "transform")
+
+    state = _render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
+    material = _material(r, r.table(data, "material", ""))
+    lights = _lights(r, r.array_of_tables(data, "light", ""), view)
+
+    heightfield = None
+    if "heightfield" in data:
+        heightfield = _heightfield(r, r.table(data, "heightfield", ""))
+
+    draw_tables = r.array_of_tables(data, "draw", "")
+    block_tables = r.array_of_tables(data, "block", "")
+    draws = [_draw(r, t, i, world, state) for i, t in enumerate(draw_tables)]
+    blocks = [_block(r, t, i, world, state) for i, t in enumerate(block_tables)]
+    if blocks and heightfield is None:
+        raise SceneError(path, "heightfield", None, "required when the scene has [[block]] tables")
+    # What the GPU gets is float32: World·View (and, with normals, its inverse-transpose) must fit.
+    view_key = ("camera", "eye") if camera is not None else ("transform", "view")
+    for items_, tables in ((draws, draw_tables), (blocks, block_tables)):
+        for item, t in zip(items_, tables):
+            blame = (item.where, "world") if "world" in t else (
+                ("transform", "world") if "world" in transform else view_key)
+            if isinstance(item, Block):
+                _check_block_extent(r, item, t, heightfield)
+                wv = d3d.translation(*blocks[0].origin) @ item.world @ view   # as geometry.block_draw
+                has_normal = True
+            else:
+                wv = item.world @ view
+                has_normal = item.fvf.normal
+            _check_world_view(r, wv, has_normal, *blame)
+
+    # TOML keeps [[draw]] and [[block]] apart; the file order between them comes from the headers.
+    if order is not None and draws and blocks:
+        if sorted(order) != sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
+            raise SceneError(path, "draw", None, "cannot tell the file order of draws and blocks: write "
+                                                 "each as its own [[draw]] / [[block]] table")
+        it = {"draw": iter(draws), "block": iter(blocks)}
+        items = [next(it[kind]) for kind in order]
+    else:
+        items = draws + blocks
+    return Scene(path=path, target=target, world=world, view=view, projection=projection, camera=camera,
+                 render_state=state, material=material, lights=tuple(lights), items=tuple(items),
+                 heightfield=heightfield)
+
+
+def _target(r: Reader, t: dict) -> Target:
+    r.no_unknown(t, {"width", "height", "clear", "clear_z"}, "target")
+    return Target(width=r.integer(t, "width", "target", 640, lo=1, hi=16384),
+                  height=r.integer(t, "height", "target", 480, lo=1, hi=16384),
+                  clear=r.color(t, "clear", "target", 0xFF000000),
+                  clear_z=r.number(t, "clear_z", "target", 1.0, lo=0.0, hi=1.0))
+
+
+def _camera(r: Reader, t: dict) -> Camera:
+    tb = "camera"
+    r.no_unknown(t, {"eye", "at", "up", "fov_y", "near", "far"}, tb)
+    eye = r.vector(t, "eye", tb, 3, required=True)
+    at = r.vector(t, "at", tb, 3, required=True)
+    up = r.vector(t, "up", tb, 3, (0.0, 1.0, 0.0))
+    fov = r.number(t, "fov_y", tb, 45.0, lo=0.0, lo_open=True)
+    if fov >= 180.0:
+        raise r.err(tb, "fov_y", f"must be below 180 degrees, got {fov:g}")
+    near = r.number(t, "near", tb, 1.0, lo=0.0, lo_open=True)
+    far = r.number(t, "far", tb, 1000.0)
+    if not far > near:
+        raise r.err(tb, "far", f"must be greater than near ({near:g}), got {far:g}")
+    z = np.subtract(at, eye)
+    if not np.linalg.norm(z) > 0:
+        raise r.err(tb, "at", "must differ from eye")
+    if not np.linalg.norm(np.cross(up, z)) > 1e-12 * np.linalg.norm(z) * max(np.linalg.norm(up), 1e-300):
+        raise r.err(tb, "up", "must not be zero or parallel to the view direction (at - eye)")
+    return Camera(eye=eye, at=at, up=up, fov_y=fov, near=near, far=far)
+
+
+def _render_state(r: Reader, t: dict, base: RenderState, tb: str) -> RenderState:
+    allowed = set(RenderState.__dataclass_fields__)
+    r.no_unknown(t, allowed, tb)
+    changes = {}
+    for k in t:
+        if k in d3d.RENDER_STATE_BOOLS:
+            changes[k] = r.boolean(t, k, tb, None)
+        elif k in d3d.RENDER_STATE_COLORS:
+            changes[k] = r.color(t, k, tb)
+        else:
+            changes[k] = r.choice(t, k, tb, d3d.RENDER_STATE_CHOICES[k], None)
+    return base.updated(**changes)
+
+
+def _material(r: Reader, t: dict) -> Material:
+    r.no_unknown(t, {"diffuse", "ambient", "specular", "emissive", "power"}, "material")
+    z = (0.0, 0.0, 0.0, 0.0)
+    return Material(diffuse=r.vector(t, "diffuse", "material", 4, z),
+                    ambient=r.vector(t, "ambient", "material", 4, z),
+                    specular=r.vector(t, "specular", "material", 4, z),
+                    emissive=r.vector(t, "emissive", "material", 4, z),
+                    power=r.number(t, "power", "material", 0.0))
+
+
+def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
+    slots = {}
+    for i, t in enumerate(tables):
+        tb = f"light[{i}]"
+        r.no_unknown(t, {"index", *_LIGHT_FIELDS, "enabled"}, tb)
+        index = r.integer(t, "index", tb, i, lo=0, hi=0xFFFFFFFF)
+        if index in slots:
+            raise r.err(tb, "index", f"light index {index} is given twice")
+        enabled = r.boolean(t, "enabled", tb, True)
+        given = [k for k in _LIGHT_FIELDS if k in t]
+        if not given:
+            light = d3d.DEFAULT_LIGHT
+        elif "type" not in t:
+            raise r.err(tb, "type", f"required when light fields are given ({', '.join(given)}); "
+                                    "omit every field for D3D9's default light")
+        else:
+            light = _light(r, t, tb)
+        if enabled:
+            _check_light_in_view(r, light, view, tb)
+        slots[index] = LightSlot(index=index, enabled=enabled, light=light)
+    enabled = [s for s in slots.values() if s.enabled]
+    if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:
+        raise r.err(f"light[{len(tables) - 1}]", "enabled",
+                    f"{len(enabled)} lights enabled; D3D9 hardware allows at most {d3d.MAX_ACTIVE_LIGHTS}")
+    return sorted(slots.values(), key=lambda s: s.index)
+
+
+def _check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> None:
+    """Lights go to the GPU in view space (moved by View) as float32: that must still be a light."""
+    v = d3d.to_view(light, view)
+    if light.type in ("point", "spot") and not fits_f32(v.position):
+        raise r.err(tb, "position", "overflows 32-bit floats once moved into view space by View")
+    if light.type in ("directional", "spot") and not (fits_f32(v.direction) and np.any(v.direction)):
+        raise r.err(tb, "direction", "has no direction left (zero or overflow) once moved into view "
+                                     "space by View")
+
+
+def _light(r: Reader, t: dict, tb: str) -> Light:
+    """A D3DLIGHT9 checked as strictly as D3D9's SetLight (D3DERR_INVALIDCALL), naming the field.
+
+    Fields left out are zero, as in a ZeroMemory'd D3DLIGHT9.
+    """
+    kind = r.choice(t, "type", tb, d3d.D3DLIGHTTYPES, None)
+    z4 = (0.0, 0.0, 0.0, 0.0)
+    num = lambda k, **kw: r.number(t, k, tb, 0.0, **kw)
+    light = Light(type=kind,
+                  diffuse=r.vector(t, "diffuse", tb, 4, z4), specular=r.vector(t, "specular", tb, 4, z4),
+                  ambient=r.vector(t, "ambient", tb, 4, z4),
+                  position=r.vector(t, "position", tb, 3, (0.0, 0.0, 0.0)),
+                  direction=r.vector(t, "direction", tb, 3, (0.0, 0.0, 0.0)),
+                  range=num("range", lo=0.0, hi=d3d.MAX_RANGE), falloff=num("falloff"),
+                  attenuation0=num("attenuation0", lo=0.0), attenuation1=num("attenuation1", lo=0.0),
+                  attenuation2=num("attenuation2", lo=0.0),
+                  theta=num("theta", lo=0.0), phi=num("phi", lo=0.0, hi=math.pi))
+    if kind in ("directional", "spot") and not np.linalg.norm(light.direction) > 0:
+        raise r.err(tb, "direction", f"a {kind} light needs a non-zero direction")
+    if kind in ("point", "spot"):
+        if light.attenuation0 == light.attenuation1 == light.attenuation2 == 0.0:
+            raise r.err(tb, "attenuation0",
+                        "attenuation0, attenuation1 and attenuation2 are all zero (1/0 at the light)")
+    if kind == "spot" and light.phi < light.theta:
+        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g}) for a spot light, got {light.phi:g}")
+    return light
+
+
+def _check_world_view(r: Reader, wv: np.ndarray, has_normal: bool, table: str, key: str) -> None:
+    if not fits_f32(wv):
+        raise r.err(table, key, "World·View overflows 32-bit floats")
+    if has_normal and not fits_f32(d3d.normal_matrix(wv)):
+        raise r.err(table, key, "World·View is too close to singular: the inverse-transpose that carries "
+                                "normals overflows 32-bit floats")
+
+
+def _check_block_extent(r: Reader, b: Block, t: dict, hf: HeightFieldSpec) -> None:
+    """The block's vertices (world space, before the anchor is taken off) must fit 32-bit floats."""
+    span = b.cells * b.cell_width
+    for j in (0, 2):
+        if not abs(b.origin[j]) + span <= d3d.FLT_MAX:
+            raise r.err(b.where, "cell_width", f"origin + cells * cell_width overflows 32-bit floats "
+                                               f"(origin[{j}] {b.origin[j]:g}, span {span:g})")
+    lo, hi = hf.range
+    if not max(abs(b.origin[1] + lo), abs(b.origin[1] + hi)) <= d3d.FLT_MAX:
+        raise r.err(b.where, "origin", f"origin[1] plus the height field's heights ({lo:g}..{hi:g}) "
+                                       "overflows 32-bit floats")
+
+
+def _draw_state(r: Reader, t: dict, tb: str, world, state):
+    w = r.matrix(t, "world", tb) if "world" in t else world
+    st = _render_state(r, r.table(t, "render_state", tb), state, f"{tb}.render_state")
+    return w, st
+
+
+def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
+    tb = f"draw[{i}]"
+    r.no_unknown(t, {"primitive", "fvf", "positions", "normals", "diffuse", "specular", "indices", "world",
+                     "render_state"}, tb)
+    primitive = r.choice(t, "primitive", tb, d3d.PRIMITIVES, "trianglelist")
+    fvf_text = t.get("fvf", "xyz")
+    if not isinstance(fvf_text, str):
+        raise r.err(tb, "fvf", f"must be a string like \"xyz|normal|diffuse\", got {tname(fvf_text)}")
+    parts = [p.strip().lower() for p in fvf_text.split("|")]
+    for p in parts:
+        if p not in d3d.FVF_PARTS:
+            raise r.err(tb, "fvf", f"unknown part {p!r}; allowed: {', '.join(d3d.FVF_PARTS)} joined by |")
+    if "xyz" not in parts:
+        raise r.err(tb, "fvf", "must include xyz (D3DFVF_XYZ)")
+    fvf = FVF.parse(fvf_text)
+
+    pos = r.array(t, "positions", tb, 3, required=True)
+    n = len(pos)
+    verts = np.zeros(n, dtype=fvf.dtype)
+    verts["position"] = pos
+    for key, has, col in (("normals", fvf.normal, None), ("diffuse", fvf.diffuse, "diffuse"),
+                          ("specular", fvf.specular, "specular")):
+        part = "normal" if key == "normals" else key
+        if has and key not in t:
+            raise r.err(tb, key, f"required: fvf has {part}")
+        if not has and key in t:
+            raise r.err(tb, key, f"given but fvf ({fvf_text}) has no {part}")
+        if not has:
+            continue
+        if key == "normals":
+            a = r.array(t, key, tb, 3)
+            if len(a) != n:
+                raise r.err(tb, key, f"has {len(a)} entries, positions has {n}")
+            verts["normal"] = a
+        else:
+            a = r.int_array(t, key, tb, 0, 0xFFFFFFFF, "D3DCOLOR values")
+            if len(a) != n:
+                raise r.err(tb, key, f"has {len(a)} entries, positions has {n}")
+            verts[col] = a.astype(np.uint32)
+
+    indices = None
+    if "indices" in t:
+        if n > d3d.MAX_INDEX16_VERTICES:
+            raise r.err(tb, "indices", f"{n} vertices cannot be addressed by 16-bit indices "
+                                       f"(at most {d3d.MAX_INDEX16_VERTICES})")
+        indices = r.int_array(t, "indices", tb, 0, n - 1, f"vertex indices of {n} vertices").astype(np.uint16)
+    count = n if indices is None else len(indices)
+    what = "indices" if indices is not None else "positions"
+    if primitive == "trianglelist" and count % 3:
+        raise r.err(tb, what, f"a trianglelist needs a multiple of 3 {'indices' if indices is not None else 'vertices'}, got {count}")
+    if count < 3:
+        raise r.err(tb, what, f"a {primitive} needs at least 3 vertices, got {count}")
+    w, st = _draw_state(r, t, tb, world, state)
+    return Draw(primitive=primitive, fvf=fvf, vertices=verts, indices=indices, world=w, render_state=st,
+                where=tb)
+
+
+def _block(r: Reader, t: dict, i: int, world, state) -> Block:
+    tb = f"block[{i}]"
+    r.no_unknown(t, {"cells", "cell_width", "origin", "diffuse", "gradient", "world", "render_state"}, tb)
+    max_cells = int(math.isqrt(d3d.MAX_INDEX16_VERTICES)) - 1
+    cells = r.integer(t, "cells", tb, None, lo=1, hi=None)
+    if cells is None:
+        raise r.err(tb, "cells", "required (cells per side, e.g. 8, 16, 32 or 64)")
+    if cells > max_cells:
+        raise r.err(tb, "cells", f"{cells} cells give {(cells + 1) ** 2} vertices; 16-bit indices address at "
+                                 f"most {d3d.MAX_INDEX16_VERTICES} (cells <= {max_cells})")
+    cw = r.number(t, "cell_width", tb, 32.0, lo=0.0, lo_open=True)
+    origin = r.vector(t, "origin", tb, 3, (0.0, 0.0, 0.0))
+    diffuse = r.color(t, "diffuse", tb)
+    gradient = None
+    if "gradient" in t:
+        if diffuse is not None:
+            raise r.err(tb, "gradient", "give either diffuse or gradient, not both")
+        g = t["gradient"]
+        if not (isinstance(g, list) and len(g) == 2):
+            raise r.err(tb, "gradient", "must be [low D3DCOLOR, high D3DCOLOR]")
+        gradient = (r.color({"gradient[0]": g[0]}, "gradient[0]", tb), r.color({"gradient[1]": g[1]}, "gradient[1]", tb))
+    if diffuse is None and gradient is None:
+        diffuse = 0xFFFFFFFF
+    w, st = _draw_state(r, t, tb, world, state)
+    return Block(cells=cells, cell_width=cw, origin=origin, diffuse=diffuse, gradient=gradient,
+                 render_state=st, world=w, where=tb)
+
+
+def _heightfield(r: Reader, t: dict) -> HeightFieldSpec:
+    tb = "heightfield"
+    kind = r.choice(t, "kind", tb, ("flat", "waves", "heightmap"), "flat")
+    keys = {"flat": {"kind", "height"},
+            "waves": {"kind", "height", "amplitude", "wavelength", "phase"},
+            "heightmap": {"kind", "height", "image", "spacing", "scale", "origin"}}[kind]
+    r.no_unknown(t, keys, tb)
+    spec = HeightFieldSpec(kind=kind, height=r.number(t, "height", tb, 0.0))
+    if kind == "waves":
+        wl = r.vector(t, "wavelength", tb, 2, (512.0, 384.0))
+        amplitude = r.number(t, "amplitude", tb, 64.0)
+        for j, w in enumerate(wl):
+            if not w > 0:
+                raise r.err(tb, f"wavelength[{j}]", f"must be > 0, got {w:g}")
+            if not abs(amplitude) * 2.0 * math.pi / w <= d3d.FLT_MAX:   # the slope, and so the normals
+                raise r.err(tb, f"wavelength[{j}]", f"too short for amplitude {amplitude:g}: the slope "
+                                                    f"amplitude·2π/wavelength overflows 32-bit floats")
+        spec = replace(spec, amplitude=amplitude, wavelength=wl, phase=r.vector(t, "phase", tb, 2, (0.0, 0.0)))
+    elif kind == "heightmap":
+        img = t.get("image")
+        if not isinstance(img, str) or not img:
+            raise r.err(tb, "image", "required: a grayscale PNG path relative to the scene file")
+        p = (r.path.parent / img)
+        if not p.is_file():
+            raise r.err(tb, "image", f"no such image file: {p}")
+        try:
+            from PIL import Image
+            with Image.open(p) as im:
+                im.load()
+        except Exception as e:  # Pillow reports unreadable images with several exception types
+            raise r.err(tb, "image", f"not a readable image: {p} ({one_line(e)})") from None
+        spec = replace(spec, image=p, spacing=r.number(t, "spacing", tb, 32.0, lo=0.0, lo_open=True),
+                       scale=r.number(t, "scale", tb, 255.0),
+                       origin=r.vector(t, "origin", tb, 2, (0.0, 0.0)))
+    return spec
