@@ -1,0 +1,106 @@
+"""The house rules of app/, checked on the source: imports only point down the pipeline, no module
+imports another module's private names, and the model and the renderers keep to their side of TOML
+and GL. Every import counts, including the ones inside functions."""
+from __future__ import annotations
+
+import ast
+
+import pytest
+
+from app.resources import ROOT
+
+APP = ROOT / "app"
+
+# Pipeline stages, lowest first. A module may import its own stage and any lower one; stages of the
+# same rank are siblings and may not import each other (the reference checks GL, so it must not use it).
+RANK = {"files": 0, "resources": 0, "d3d": 1, "scene": 2, "gl": 3, "reference": 3, "compare": 4,
+        "diagnostics": 4, "bench": 5, "lab": 5, "device": 5, "cli": 6, "exercises": 6, "__main__": 7,
+        "__init__": 0}   # app/__init__.py holds only the version
+
+
+def stage(module: str) -> str:
+    """'app.scene.model' -> 'scene'; 'app' -> '__init__'."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def module_name(path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def imports(path):
+    """(imported module, [names], line) for every import in the file, relative ones resolved."""
+    mod = module_name(path)
+    package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name, [], node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            yield target, [a.name for a in node.names], node.lineno
+
+
+SOURCES = sorted(APP.rglob("*.py"))
+
+
+def test_every_stage_is_ranked():
+    stages = {stage(module_name(p)) for p in SOURCES}
+    assert stages <= set(RANK), f"give these packages a rank: {sorted(stages - set(RANK))}"
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: p.relative_to(APP).as_posix())
+def test_imports_point_down_the_pipeline(path):
+    own = stage(module_name(path))
+    for target, names, line in imports(path):
+        if target != "app" and not target.startswith("app."):
+            continue
+        candidates = [target] if target != "app" else [
+            f"app.{n}" if (APP / n).is_dir() or (APP / f"{n}.py").is_file() else "app" for n in names]
+        for t in candidates:
+            other = stage(t)
+            if other == own:
+                continue
+            assert RANK[other] < RANK[own], (f"{path.relative_to(ROOT)}:{line} imports {t}: {own} may only "
+                                             f"import stages below it (rank {RANK[own]}, {other} has "
+                                             f"{RANK[other]})")
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: p.relative_to(APP).as_posix())
+def test_no_private_names_from_other_modules(path):
+    for target, names, line in imports(path):
+        if not target.startswith("app"):
+            continue
+        private = [n for n in names if n.startswith("_") and not n.startswith("__")]
+        assert not private, f"{path.relative_to(ROOT)}:{line} imports private {private} from {target}"
+
+
+def imported_roots(folder) -> set:
+    return {t.split(".")[0] for p in (APP / folder).rglob("*.py") for t, _, _ in imports(p)}
+
+
+def test_renderers_know_nothing_of_toml():
+    for folder in ("gl", "reference", "d3d"):
+        assert not {"tomllib", "tomli", "tomli_w"} & imported_roots(folder), folder
+
+
+def test_model_and_reference_know_nothing_of_gl():
+    gl_libs = {"moderngl", "glcontext", "glfw", "OpenGL"}
+    for folder in ("d3d", "scene", "reference", "compare", "diagnostics"):
+        assert not gl_libs & imported_roots(folder), folder
+
+
+def test_only_the_reader_parses_toml():
+    users = {p.name for p in (APP / "scene").rglob("*.py")
+             if "tomllib" in {t.split(".")[0] for t, _, _ in imports(p)}}
+    assert users == {"reader.py"}
