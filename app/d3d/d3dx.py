@@ -3,16 +3,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .lights import normalize
 from .types import FLT_EPSILON
 
 
 def look_at_lh(eye, at, up) -> np.ndarray:
     """D3DXMatrixLookAtLH."""
     eye, at, up = (np.asarray(v, dtype=np.float64) for v in (eye, at, up))
-    z = at - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(up, z)
-    x /= np.linalg.norm(x)
+    z = normalize(at - eye)
+    x = normalize(np.cross(up, z))
     y = np.cross(z, x)
     m = np.identity(4)
     m[:3, 0], m[:3, 1], m[:3, 2] = x, y, z

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import d3d
 from .model import HeightFieldSpec
 
 
@@ -56,7 +57,7 @@ class HeightField:
         else:
             dx = dz = np.zeros(np.broadcast(x, z).shape)
         n = np.stack([-dx, np.ones_like(dx), -dz], axis=-1)
-        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+        return d3d.normalize(n)
 
     def _bilinear(self, u, v):
         img = self._img
