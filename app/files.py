@@ -1,8 +1,16 @@
-"""Output files. Every file is written atomically (temporary file in the same folder, then rename), so
-a crash or a bad input never leaves a half-written image, table or report where a good one is expected."""
+"""Every file this tool reads or writes, safely.
+
+Outputs are written atomically (a temporary file in the same folder, then a rename), so a crash, a
+signal or a bad input never leaves a half-written image, table or report where a good one is expected,
+and every temporary file is removed on every exit path. Before any work, an output is refused when
+writing it would destroy something: one of the command's own inputs, a folder, a device or a FIFO.
+Inputs are read only from regular files, with a size limit, so a FIFO never hangs a command and
+/dev/zero never fills the memory.
+"""
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -10,16 +18,132 @@ import numpy as np
 from PIL import Image
 
 
+class PathError(Exception):
+    """A path this tool refuses to read or write: the message is one line naming the path."""
+
+
+def shown(path) -> str:
+    """A path as it may be printed on one line: control characters and bytes that are not UTF-8 are
+    escaped (a file name may hold a newline, an escape sequence or invalid UTF-8)."""
+    text = os.fsdecode(path) if isinstance(path, (bytes, os.PathLike)) else str(path)
+    text = text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+    return text if text.isprintable() else repr(text)[1:-1]
+
+
+# --- inputs -----------------------------------------------------------------------------------------
+
+def read_bytes(path, limit: int, what: str = "file") -> bytes:
+    """The whole content of a regular file of at most `limit` bytes (else PathError)."""
+    try:
+        # O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer, forever.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except IsADirectoryError:
+        raise PathError(f"{shown(path)}: is a directory, not a {what}") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise PathError(f"{shown(path)}: is a directory, not a {what}")
+        if not stat.S_ISREG(st.st_mode):
+            raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give a {what}")
+        if st.st_size > limit:
+            raise PathError(f"{shown(path)}: {st.st_size} bytes; a {what} may have at most {limit} bytes")
+        os.set_blocking(fd, True)
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(limit + 1)
+        if len(data) > limit:   # it grew while we read it
+            raise PathError(f"{shown(path)}: more than {limit} bytes; a {what} may have at most {limit} bytes")
+        return data
+    finally:
+        os.close(fd)
+
+
+def check_regular_input(path, what: str = "file") -> None:
+    """Refuse an input that exists but is not a regular file (a FIFO would hang a reader)."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise PathError(f"{shown(path)}: no such file") from None
+    except OSError as e:
+        raise PathError(f"{shown(path)}: cannot read ({e.strerror})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise PathError(f"{shown(path)}: is a directory, not a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give a {what}")
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a plain file"
+
+
+# --- outputs ----------------------------------------------------------------------------------------
+
+def check_output(path, inputs=()) -> Path:
+    """Refuse, before any work, an output path whose writing would destroy something.
+
+    Refused: a folder, an existing file that is not a regular file (the rename would replace a device
+    node or a FIFO by a plain file), and any of the command's `inputs` (the same file after symlinks,
+    `..` and hard links). Returns the path to write: symlinks followed, so a link keeps pointing at its
+    target and the target is what is replaced.
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise PathError(f"{shown(path)}: cannot use as output ({e.strerror})") from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise PathError(f"{shown(path)}: is a folder; give a file name for the PNG")
+        if not stat.S_ISREG(st.st_mode):
+            raise PathError(f"{shown(path)}: is {_kind(st.st_mode)}, not a regular file; refusing to "
+                            "replace it with the output")
+        for inp in inputs:
+            try:
+                same = os.path.samefile(path, inp)
+            except OSError:
+                same = False
+            if same:
+                raise PathError(f"{shown(path)}: is the input {shown(inp)}; writing the output there would "
+                                "destroy it (give another output path)")
+    return Path(os.path.realpath(path))
+
+
+# Temporary files that exist right now: removed on every exit path, signals included (remove_temporaries).
+_live_temporaries: set = set()
+
+
+def remove_temporaries() -> None:
+    """Delete every temporary file a write left behind (called when a signal ends the command)."""
+    for tmp in list(_live_temporaries):
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        _live_temporaries.discard(tmp)
+
+
 def _atomic(path, write) -> Path:
     """Call write(binary file) on a temporary file beside `path`, then rename it into place."""
-    path = Path(path)
+    path = Path(os.path.realpath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    _live_temporaries.add(tmp)
     try:
         umask = os.umask(0)
         os.umask(umask)
         os.fchmod(fd, 0o666 & ~umask)   # mkstemp makes 0600; give the file the usual permissions
         with os.fdopen(fd, "wb") as f:
             write(f)
+        try:
+            st = os.stat(path)
+        except FileNotFoundError:
+            st = None
+        if st is not None and not stat.S_ISREG(st.st_mode):   # appeared since check_output
+            raise PathError(f"{shown(path)}: is {_kind(st.st_mode)}, not a regular file; not replaced")
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -27,6 +151,8 @@ def _atomic(path, write) -> Path:
         except OSError:
             pass
         raise
+    finally:
+        _live_temporaries.discard(tmp)
     return path
 
 
@@ -47,4 +173,19 @@ def write_text(path, text: str) -> Path:
 def read_png(path) -> np.ndarray:
     """Read any image Pillow knows as (H, W, 4) uint8 RGBA."""
     with Image.open(path) as im:
+        return np.asarray(im.convert("RGBA"), dtype=np.uint8).copy()
+
+
+GRAY16_MODES = ("I;16", "I;16L", "I;16B", "I")   # Pillow's 16-bit grayscale (older Pillow: I)
+
+
+def read_image(path) -> np.ndarray:
+    """Any image Pillow knows as (H, W, 4) RGBA at its own depth: uint16 for 16-bit grayscale (converting
+    it through Pillow's RGBA would clip 65535 to 255), uint8 for everything else (Pillow itself reads
+    16-bit colour PNGs at 8 bits)."""
+    check_regular_input(path, "image")
+    with Image.open(path) as im:
+        if im.mode in GRAY16_MODES:
+            g = np.clip(np.asarray(im, dtype=np.int64), 0, 65535).astype(np.uint16)
+            return np.dstack([g, g, g, np.full_like(g, 65535)])
         return np.asarray(im.convert("RGBA"), dtype=np.uint8).copy()

@@ -6,7 +6,9 @@ import json
 import time
 from pathlib import Path
 
-from .common import add_context_args, add_size_args, check_output_file, open_context, sized, write_output_png
+from ..files import shown
+from .common import (add_context_args, add_size_args, check_output_file, check_reference_memory, open_context,
+                     scene_inputs, sized, write_output_png)
 
 
 def register(subparsers) -> None:
@@ -33,16 +35,18 @@ def register(subparsers) -> None:
 
 def cmd_reference(args) -> int:
     from ..reference import render
-    from ..scene import load_scene
+    from ..scene import frame_draws, load_scene
 
     out = Path(args.output)
     scene = sized(load_scene(args.scene), args)
-    check_output_file(out)
+    target = check_output_file(out, scene_inputs(scene))
+    draws = frame_draws(scene)
+    check_reference_memory(scene, draws)
     t0 = time.perf_counter()
-    img, _ = render(scene)
+    img, _ = render(scene, draws)
     ms = (time.perf_counter() - t0) * 1e3
-    write_output_png(out, img)
-    print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]}, reference {ms:.1f} ms)")
+    write_output_png(target, img)
+    print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]}, reference {ms:.1f} ms)")
     return 0
 
 
@@ -51,9 +55,11 @@ def cmd_check(args) -> int:
     from ..gl.contexts import renderer_name
     from ..gl.renderer import Renderer
     from ..reference import render
-    from ..scene import load_scene
+    from ..scene import frame_draws, load_scene
 
     scene = sized(load_scene(args.scene), args)
+    draws = frame_draws(scene)
+    check_reference_memory(scene, draws)
     ctx = open_context(args)
     try:
         gl_name = renderer_name(ctx)
@@ -63,16 +69,16 @@ def cmd_check(args) -> int:
     finally:
         ctx.release()
     t0 = time.perf_counter()
-    ref, ref_cov = render(scene)
+    ref, ref_cov = render(scene, draws)
     ref_ms = (time.perf_counter() - t0) * 1e3
     result = agreement(gl, gl_cov, ref, ref_cov)
-    result.update(scene=str(args.scene), width=scene.target.width, height=scene.target.height,
+    result.update(scene=shown(args.scene), width=scene.target.width, height=scene.target.height,
                   gl_ms=round(gl_ms, 3), reference_ms=round(ref_ms, 3), gl_renderer=gl_name)
     if args.json:
         print(json.dumps(result))
     else:
         r = result
-        print(f"{args.scene} ({r['width']}x{r['height']}, {gl_name}): {r['pixels']} pixels compared, "
+        print(f"{shown(args.scene)} ({r['width']}x{r['height']}, {gl_name}): {r['pixels']} pixels compared, "
               f"coverage mismatches {r['coverage_mismatch']} (limit {r['coverage_mismatch_limit']}), "
               f"max channel difference {r['max_diff']}, over 1 LSB {r['over_1lsb']} "
               f"(limit {r['over_1lsb_limit']}); GL {gl_ms:.1f} ms, reference {ref_ms:.1f} ms: "

@@ -10,6 +10,8 @@ import os
 import sys
 from pathlib import Path
 
+from ..files import shown
+
 
 class UsageError(Exception):
     """Bad arguments or an unwritable output path (exit 2)."""
@@ -64,31 +66,83 @@ def open_context(args):
     return create_context(backend=args.backend, device=args.device)
 
 
-def check_output_file(path: Path) -> None:
-    """Refuse early (before any rendering) an output file that cannot be written."""
-    if path.is_dir():
-        raise UsageError(f"{path}: is a folder; give a file name for the PNG")
-    check_output_dir(path.parent, for_file=path)
+def check_output_file(path: Path, inputs=()) -> Path:
+    """Refuse early (before any rendering) an output file that cannot be written, or whose writing
+    would destroy something (one of `inputs`, a folder, a device, a FIFO). Returns the path to write."""
+    from ..files import PathError, check_output
+    if not path.is_dir():
+        check_output_dir(path.parent, for_file=path)
+    try:
+        return check_output(path, inputs)
+    except PathError as e:
+        raise UsageError(str(e)) from None
+
+
+def scene_inputs(scene) -> list:
+    """Every file a scene is read from: the scene file and its height map image."""
+    hf = scene.heightfield
+    return [scene.path] + ([hf.image] if hf is not None and hf.image is not None else [])
 
 
 def write_output_png(path: Path, img) -> None:
     """write_png, with a failure named after the output (not its temporary file)."""
-    from ..files import write_png
+    from ..files import PathError, write_png
     try:
         write_png(path, img)
+    except PathError as e:
+        raise UsageError(str(e)) from None
     except OSError as e:
-        raise UsageError(f"{path}: cannot write output ({e.strerror})") from None
+        raise UsageError(f"{shown(path)}: cannot write output ({e.strerror})") from None
 
 
 def check_output_dir(path: Path, for_file: Path = None) -> None:
     """Refuse early (before any rendering) an output folder that cannot be written."""
-    who = for_file or path
+    who = shown(for_file or path)
     if not path.exists():
-        raise UsageError(f"{who}: output folder {path} does not exist")
+        raise UsageError(f"{who}: output folder {shown(path)} does not exist")
     if not path.is_dir():
-        raise UsageError(f"{who}: {path} is not a folder")
+        raise UsageError(f"{who}: {shown(path)} is not a folder")
     if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f"{who}: output folder {path} is not writable")
+        raise UsageError(f"{who}: output folder {shown(path)} is not writable")
+
+
+def available_memory() -> int:
+    """Bytes this process can still allocate: the least of the machine's MemAvailable, the address-space
+    limit (ulimit -v) and the cgroup's memory.max, each less what is in use."""
+    import resource
+    limits = []
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                limits.append(int(line.split()[1]) * 1024)
+    except (OSError, ValueError, IndexError):
+        pass
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        try:
+            vm = next(int(line.split()[1]) * 1024 for line in Path("/proc/self/status").read_text().splitlines()
+                      if line.startswith("VmSize:"))
+        except (OSError, ValueError, StopIteration):
+            vm = 0
+        limits.append(soft - vm)
+    try:
+        cg = Path("/sys/fs/cgroup")
+        cap = (cg / "memory.max").read_text().strip()
+        if cap != "max":
+            limits.append(int(cap) - int((cg / "memory.current").read_text()))
+    except (OSError, ValueError):
+        pass
+    return max(min(limits), 0) if limits else 1 << 62
+
+
+def check_reference_memory(scene, draws) -> None:
+    """Refuse, before it starts, a reference render that cannot fit in memory (one line, exit 2)."""
+    from ..reference import estimate_bytes
+    need, have = estimate_bytes(scene, draws), available_memory()
+    if need > have:
+        w, h = scene.target.width, scene.target.height
+        raise UsageError(f"{shown(scene.path)}: the NumPy reference needs about {need / 2**30:.1f} GiB for "
+                         f"{w}x{h} pixels, {have / 2**30:.1f} GiB is available; use a smaller --width/--height")
 
 
 def make_output_dir(path: Path) -> None:
@@ -107,4 +161,4 @@ def warn(scene, args, draws=None) -> None:
         return
     from ..diagnostics import diagnose
     for d in diagnose(scene, draws):
-        print(f"warning: {scene.path}: {d}", file=sys.stderr)
+        print(f"warning: {shown(scene.path)}: {d}", file=sys.stderr)

@@ -4,50 +4,54 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from ..compare.diff import compare, diff_image
-from ..files import read_png, write_png
+from ..compare.diff import compare, diff_image, same_depth
+from ..files import PathError, check_output, read_image, shown, write_png
 from .common import int_arg
+
 
 class _InputError(Exception):
     pass
 
 
 def _load(path: str) -> np.ndarray:
-    p = Path(path)
-    if not p.exists():
-        raise _InputError(f"{path}: no such file")
-    if p.is_dir():
-        raise _InputError(f"{path}: is a directory, not an image")
     try:
-        return read_png(p)
+        return read_image(path)
+    except PathError as ex:
+        raise _InputError(str(ex)) from None
     except Exception as ex:  # Pillow raises many types (UnidentifiedImageError, OSError, SyntaxError...)
-        reason = str(ex).strip() or type(ex).__name__
+        reason = (str(ex).strip().splitlines() or [type(ex).__name__])[0]
         if type(ex).__name__ == "UnidentifiedImageError":
             reason = "not a readable image"
-        raise _InputError(f"{path}: cannot read image ({reason})") from None
+        raise _InputError(f"{shown(path)}: cannot read image ({reason})") from None
 
 
 def run_diff(args) -> int:
     """The `diff` subcommand: 0 = match, 1 = mismatch, 2 = unreadable input or different sizes."""
     try:
-        a, b = _load(args.a), _load(args.b)
-        if a.shape != b.shape:
-            raise _InputError(f"{args.a} is {a.shape[1]}x{a.shape[0]} but {args.b} is "
-                              f"{b.shape[1]}x{b.shape[0]}: sizes differ")
-        result = compare(a, b, args.max_diff)
+        target = None
         if args.output:
             try:
-                write_png(args.output, diff_image(a, b))
+                target = check_output(args.output, (args.a, args.b))
+            except PathError as ex:
+                raise _InputError(str(ex)) from None
+        a, b = _load(args.a), _load(args.b)
+        if a.shape[:2] != b.shape[:2]:
+            raise _InputError(f"{shown(args.a)} is {a.shape[1]}x{a.shape[0]} but {shown(args.b)} is "
+                              f"{b.shape[1]}x{b.shape[0]}: sizes differ")
+        a, b, note = same_depth(a, b)
+        result = compare(a, b, args.max_diff)
+        if target is not None:
+            try:
+                write_png(target, diff_image(a, b))
             except OSError as ex:
-                raise _InputError(f"{args.output}: cannot write diff image ({ex.strerror or ex})") from None
+                raise _InputError(f"{shown(args.output)}: cannot write diff image ({ex.strerror or ex})") from None
     except _InputError as ex:
         print(f"error: {ex}", file=sys.stderr)
         return 2
-    print(result.summary())
+    print(result.summary() + (f" ({note})" if note else ""))
     return 0 if result.matches(args.max_pixels) else 1
 
 
@@ -61,7 +65,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("a", metavar="A.png", help="actual image")
     p.add_argument("b", metavar="B.png", help="expected image")
     p.add_argument("--max-diff", type=int_arg(0), default=0, metavar="N",
-                   help="per-channel difference a pixel may have and still count as equal (default 0)")
+                   help="per-channel difference a pixel may have and still count as equal, in the "
+                        "images' levels (0..255; 0..65535 when both are 16-bit; default 0)")
     p.add_argument("--max-pixels", type=int_arg(0), default=0, metavar="M",
                    help="how many pixels may differ by more than N (default 0)")
     p.add_argument("-o", "--output", metavar="DIFF.png", help="write a heat-map diff image here")

@@ -7,6 +7,7 @@ traceback. Each command lives in its own module here and adds itself with regist
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .. import __version__
@@ -37,20 +38,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from ..files import PathError, shown
     from ..gl.contexts import ContextError
     from ..scene import SceneError
 
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (SceneError, UsageError) as e:
+    except (SceneError, UsageError, PathError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except ContextError as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
+    except BrokenPipeError:             # `... | head` closed our stdout: nothing more to say
+        sys.stdout = open(os.devnull, "w")
+        return 141
     except OSError as e:
-        print(f"error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        print(f"error: {shown(e.filename or '')}: {e.strerror or e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        return 130
+    except MemoryError:
+        print(f"error: {args.command}: out of memory (try a smaller --width/--height)", file=sys.stderr)
+        return 2
+    except Exception as e:
+        moderngl = sys.modules.get("moderngl")
+        if moderngl is None or not isinstance(e, moderngl.Error):
+            raise                       # a bug: let it show
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        print(f"error: OpenGL: {first}", file=sys.stderr)
+        return 3

@@ -6,8 +6,9 @@ import time
 from pathlib import Path
 
 from ..resources import SCENE_DIR, shipped_scenes
+from ..files import shown
 from .common import (UsageError, add_context_args, add_size_args, check_output_file, make_output_dir,
-                     open_context, sized, warn, write_output_png)
+                     open_context, scene_inputs, sized, warn, write_output_png)
 
 
 def register(sub) -> None:
@@ -40,13 +41,13 @@ def cmd_render(args) -> int:
 
     out = Path(args.output)
     scene = sized(load_scene(args.scene), args)
-    check_output_file(out)
+    target = check_output_file(out, scene_inputs(scene))
     draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
     warn(scene, args, draws)
     ctx = open_context(args)
     img = Renderer(ctx).render(scene, upload=args.upload, draws=draws)
-    write_output_png(out, img)
-    print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]})")
+    write_output_png(target, img)
+    print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]})")
     return 0
 
 
@@ -66,47 +67,66 @@ def output_name(scene_path: Path, out_dir: Path) -> Path:
 
 
 def cmd_shots(args) -> int:
-    from ..files import write_png
+    from ..files import PathError, check_output, write_png
     from ..gl.renderer import Renderer
     from ..scene import SceneError, frame_draws, load_scene
 
     out_dir = Path(args.output)
-    make_output_dir(out_dir)
     files = scene_files(args.scenes)
     if not files:
-        raise UsageError(f"no scene files found in {SCENE_DIR}")
+        raise UsageError(f"no scene files found in {shown(SCENE_DIR)}")
     targets = {}
     for path in files:
         other = targets.setdefault(output_name(path, out_dir), path)
         if other is not path:
-            raise UsageError(f"{path}: would overwrite the output of {other} "
-                             f"({output_name(path, out_dir)}); render them into separate folders")
+            raise UsageError(f"{shown(path)}: would overwrite the output of {shown(other)} "
+                             f"({shown(output_name(path, out_dir))}); render them into separate folders")
+    # Every scene is read before anything is written, so that no output can land on an input (a scene
+    # file or its height map); a scene that does not load is reported in its turn below.
+    loaded, inputs = [], list(files)
+    for path in files:
+        try:
+            scene = sized(load_scene(path), args)
+            inputs += scene_inputs(scene)
+        except SceneError as e:
+            scene = e
+        loaded.append((path, scene))
+    make_output_dir(out_dir)
+    for path in files:
+        try:
+            check_output(output_name(path, out_dir), inputs)
+        except PathError as e:
+            raise UsageError(str(e)) from None
     ctx = open_context(args)
     renderer = Renderer(ctx)
     failed = 0
-    for i, path in enumerate(files, 1):
+    for i, (path, scene) in enumerate(loaded, 1):
         tag = f"[{i}/{len(files)}]"
+        target = output_name(path, out_dir)
         try:
-            scene = sized(load_scene(path), args)
+            if isinstance(scene, SceneError):
+                raise scene
             draws = frame_draws(scene)
             warn(scene, args, draws)
-            target = output_name(path, out_dir)
             target.parent.mkdir(parents=True, exist_ok=True)
             t0 = time.perf_counter()
             img = renderer.render(scene, upload=args.upload, draws=draws)
             ms = (time.perf_counter() - t0) * 1e3
             write_png(target, img)
-            print(f"{tag} {path} -> {target} ({ms:.1f} ms)", flush=True)
+            print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
         except SceneError as e:
+            failed += 1
+            print(f"{tag} error: {e}", file=sys.stderr, flush=True)
+        except PathError as e:
             failed += 1
             print(f"{tag} error: {e}", file=sys.stderr, flush=True)
         except OSError as e:
             failed += 1
-            print(f"{tag} error: {path}: cannot write output {target} ({e.strerror})", file=sys.stderr,
-                  flush=True)
+            print(f"{tag} error: {shown(path)}: cannot write output {shown(target)} ({e.strerror})",
+                  file=sys.stderr, flush=True)
         except Exception as e:  # one broken scene must not stop the batch or print a traceback
             failed += 1
             first = (str(e).strip().splitlines() or [""])[0]
-            print(f"{tag} error: {path}: {type(e).__name__}: {first}", file=sys.stderr, flush=True)
-    print(f"{len(files) - failed} of {len(files)} scenes rendered to {out_dir}")
+            print(f"{tag} error: {shown(path)}: {type(e).__name__}: {first}", file=sys.stderr, flush=True)
+    print(f"{len(files) - failed} of {len(files)} scenes rendered to {shown(out_dir)}")
     return 1 if failed else 0

@@ -2,7 +2,8 @@
 
 Matching follows Skia Gold's / Mozilla reftest's fuzzy rule: a pixel differs when any channel (alpha
 included) differs by more than `max_diff`; two images match when at most `max_pixels` pixels differ.
-Everything is vectorised NumPy on (H, W, 4) uint8 arrays, first row = top, as app.images reads them.
+Everything is vectorised NumPy on (H, W, 4) arrays, first row = top, as app.files reads them: uint8,
+or uint16 for 16-bit images, which are compared at their own depth (same_depth says how).
 """
 from __future__ import annotations
 
@@ -10,11 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+DEPTHS = {np.dtype(np.uint8): 8, np.dtype(np.uint16): 16}
 
 
 @dataclass(frozen=True)
 class CompareResult:
-    """What compare() found. `per_pixel` is the (H, W) max channel difference, 0..255."""
+    """What compare() found. `per_pixel` is the (H, W) max channel difference, in the images' levels
+    (0..255, or 0..65535 for 16-bit images)."""
     per_pixel: np.ndarray
     max_diff: int               # the threshold used: a pixel differs when its difference exceeds it
     max_difference: int         # the largest per-pixel difference anywhere
@@ -36,23 +39,46 @@ class CompareResult:
 
 
 def as_rgba(img) -> np.ndarray:
-    """An (H, W, 3|4) uint8 image as (H, W, 4): RGB gets an opaque alpha."""
+    """An (H, W, 3|4) uint8 or uint16 image as (H, W, 4): RGB gets an opaque alpha."""
     a = np.asarray(img)
-    if a.dtype != np.uint8 or a.ndim != 3 or a.shape[2] not in (3, 4):
-        raise ValueError(f"expected an (H, W, 4) uint8 image, got {a.dtype} {a.shape}")
+    if a.dtype not in DEPTHS or a.ndim != 3 or a.shape[2] not in (3, 4):
+        raise ValueError(f"expected an (H, W, 4) uint8 or uint16 image, got {a.dtype} {a.shape}")
     if a.shape[2] == 3:
-        a = np.concatenate([a, np.full(a.shape[:2] + (1,), 255, np.uint8)], axis=2)
+        a = np.concatenate([a, np.full(a.shape[:2] + (1,), np.iinfo(a.dtype).max, a.dtype)], axis=2)
     return a
 
 
+def to_8bit(img) -> np.ndarray:
+    """A uint16 image scaled to 8 bits, round to nearest (65535 -> 255, 32896 -> 128); uint8 unchanged."""
+    a = np.asarray(img)
+    if a.dtype == np.uint8:
+        return a
+    return np.floor(a.astype(np.float64) * (255.0 / 65535.0) + 0.5).astype(np.uint8)
+
+
+def same_depth(a, b) -> tuple:
+    """(a, b, note): two images at one depth. Two 16-bit images stay 16-bit; with one 8-bit image the
+    16-bit one is scaled to 8 bits. `note` says which, for the output (None for two 8-bit images)."""
+    a, b = np.asarray(a), np.asarray(b)
+    da, db = DEPTHS.get(a.dtype), DEPTHS.get(b.dtype)
+    if da == db == 16:
+        return a, b, "compared at 16 bits per channel"
+    if da == db:
+        return a, b, None
+    which = "A" if da == 16 else "B"
+    return to_8bit(a), to_8bit(b), f"compared at 8 bits per channel ({which} scaled from 16 bits)"
+
+
 def compare(a, b, max_diff: int = 0) -> CompareResult:
-    """Compare image `a` (actual) with `b` (expected); both (H, W, 3|4) uint8 of the same size."""
+    """Compare image `a` (actual) with `b` (expected); both (H, W, 3|4) of the same size and depth."""
     a, b = as_rgba(a), as_rgba(b)
     if a.shape != b.shape:
         raise ValueError(f"image sizes differ: {a.shape[1]}x{a.shape[0]} vs {b.shape[1]}x{b.shape[0]}")
+    if a.dtype != b.dtype:
+        raise ValueError(f"image depths differ ({a.dtype} vs {b.dtype}): bring them to one (same_depth)")
     if max_diff < 0:
         raise ValueError(f"max_diff must be >= 0, got {max_diff}")
-    per_pixel = np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=2).astype(np.uint8)
+    per_pixel = np.abs(a.astype(np.int32) - b.astype(np.int32)).max(axis=2).astype(a.dtype)
     return CompareResult(per_pixel=per_pixel, max_diff=int(max_diff),
                          max_difference=int(per_pixel.max(initial=0)),
                          differing_pixels=int(np.count_nonzero(per_pixel > max_diff)))
@@ -79,6 +105,9 @@ def diff_image(a, b) -> np.ndarray:
     """
     a, b = as_rgba(a), as_rgba(b)
     d = compare(a, b).per_pixel
+    if d.dtype == np.uint16:    # the picture is 8-bit: any 16-bit difference shows as at least 1
+        d = np.ceil(d / 257.0).astype(np.uint8)
+        b = to_8bit(b)
     luma = b[..., :3].astype(np.float64) @ np.array([0.299, 0.587, 0.114])
     grey = np.rint(40.0 + 0.3 * luma).astype(np.uint8)
     out = np.empty(b.shape[:2] + (4,), np.uint8)

@@ -178,6 +178,22 @@ def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
     return to_unorm8(output_color(c0, c1, state.specularenable), overwrite=True)
 
 
+def estimate_bytes(scene, draws) -> int:
+    """An upper estimate of the memory render() needs, measured on the shipped scenes (peak RSS): per
+    pixel, the colour, depth and coverage buffers and the depth resolve (25 B), the fragments of a batch
+    (64 B), and for smooth shading the perspective-correct interpolation of M attributes (32 B each,
+    plus 1/w); flat shading gathers one colour per triangle instead."""
+    per_pixel = 25 + 64
+    for d in draws:
+        st = d.render_state
+        if st.shademode == "flat":
+            continue
+        m = 6 + 4 * d.fvf.diffuse + 4 * d.fvf.specular if st.shademode == "perpixel" else 4
+        per_pixel = max(per_pixel, 25 + 64 + 32 * (m + 1))
+    vertices = sum(d.vertices.nbytes for d in draws) * 8     # float64 copies and clipping
+    return scene.target.width * scene.target.height * per_pixel + vertices + (64 << 20)
+
+
 def render(scene, draws=None) -> tuple:
     """The frame as D3D9 would draw it, pixel-matched to the GL renderer on llvmpipe.
 

@@ -5,10 +5,52 @@ lighting shows no seam.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .. import d3d
+from ..files import PathError, check_regular_input
 from .model import HeightFieldSpec
+
+# A grid never needs more samples than its blocks have vertices: the lab's largest terrain is 8x8
+# blocks of at most 255 cells, 2041^2 (4.2 million) vertices, so 4096^2 leaves a margin of 4. Checked
+# from the image header before anything is decoded (a 28 KB PNG can claim 13370x13370 pixels).
+HEIGHTMAP_MAX_PIXELS = 4096 * 4096
+# Grayscale modes Pillow gives, and the value of white: 8-bit L, 16-bit I;16 (Pillow < 10: I).
+GRAYSCALE_WHITE = {"L": 255.0, "I;16": 65535.0, "I;16L": 65535.0, "I;16B": 65535.0, "I": 65535.0}
+
+
+def read_heightmap(path) -> np.ndarray:
+    """A grayscale height map as float64 heights 0..1 (rows run along z), or ValueError with one line.
+
+    Only grayscale is accepted, as the scene format says: a colour image would have to be reduced to one
+    channel by some rule the user did not choose, and Pillow reads 16-bit colour PNGs at 8 bits.
+    """
+    try:
+        check_regular_input(path, "height map image")
+    except PathError as e:
+        raise ValueError(str(e)) from None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")        # Pillow's DecompressionBombWarning is refused here, not printed
+        try:
+            from PIL import Image
+            with Image.open(path) as im:
+                w, h = im.size
+                if w * h > HEIGHTMAP_MAX_PIXELS:
+                    raise ValueError(f"{w}x{h} pixels; a height map may have at most {HEIGHTMAP_MAX_PIXELS} "
+                                     "(4096x4096) samples")
+                if im.mode not in GRAYSCALE_WHITE:
+                    raise ValueError(f"is a {im.mode} image; a height map must be grayscale (8-bit L or 16-bit; "
+                                     "convert it, e.g. Image.open(p).convert('L'))")
+                im.load()
+                raw, white = np.asarray(im, dtype=np.float64), GRAYSCALE_WHITE[im.mode]
+        except ValueError:
+            raise
+        except (Exception, Warning) as e:     # Pillow reports bad images with many exception types
+            first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+            raise ValueError(f"not a readable image ({first})") from None
+    return np.clip(raw, 0.0, white) / white
 
 
 class HeightField:
@@ -18,14 +60,7 @@ class HeightField:
         self.spec = spec
         self._img = None
         if spec.kind == "heightmap":
-            from PIL import Image
-            with Image.open(spec.image) as im:
-                # 16-bit grayscale keeps its precision (white = 65535); anything else is read as 8-bit L.
-                if im.mode in ("I;16", "I;16B", "I;16L", "I"):
-                    raw, white = np.asarray(im, dtype=np.float64), 65535.0
-                else:
-                    raw, white = np.asarray(im.convert("L"), dtype=np.float64), 255.0
-                self._img = np.clip(raw, 0.0, white) / white * spec.scale
+            self._img = read_heightmap(spec.image) * spec.scale
 
     @property
     def range(self) -> tuple:

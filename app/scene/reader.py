@@ -6,6 +6,8 @@ the section parsers (sections.py) are written against it and never see raw TOML 
 from __future__ import annotations
 
 import math
+import re
+import sys
 import tomllib
 from pathlib import Path
 from typing import Optional
@@ -13,6 +15,20 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
+from ..files import PathError, read_bytes, shown
+
+
+# A scene file is read whole into memory and parsed by tomllib (pure Python, about 5 MB/s): 64 MiB is
+# ten draws of 65536 vertices written out in full (positions, normals, colours, 16-bit indices: about
+# 6 MB each), and about 15 s to parse. Larger frames belong in [[block]] tables or the device API.
+SCENE_SIZE_LIMIT = 64 * 1024 * 1024
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9_.\[\]\"-]+")
+
+
+def shown_name(name: str) -> str:
+    """A table or key name as it may be printed: quoted (repr-style) unless it is plain, so a key with
+    a newline or an escape sequence cannot break the one-line message or reach the terminal raw."""
+    return name if _PLAIN_NAME.fullmatch(name) else repr(name)
 
 
 class SceneError(Exception):
@@ -20,32 +36,38 @@ class SceneError(Exception):
 
     def __init__(self, file, table: str, key: Optional[str], message: str):
         self.file, self.table, self.key, self.message = str(file), table, key, message
-        where = f"[{table}]" if table else "(top level)"
+        where = f"[{shown_name(table)}]" if table else "(top level)"
         if key:
-            where += f" {key}"
-        super().__init__(f"{file}: {where}: {message}")
+            where += f" {shown_name(key)}"
+        super().__init__(f"{shown(file)}: {where}: {message}")
 
 
 def read_toml(path) -> tuple:
     """(parsed table, text) of a scene file; any problem reading it is a SceneError."""
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        data = read_bytes(path, SCENE_SIZE_LIMIT, "scene file")
+        text = data.decode("utf-8")
+    except PathError as e:
+        raise SceneError(path, "", None, str(e).removeprefix(f"{shown(path)}: ")) from None
     except FileNotFoundError:
         raise SceneError(path, "", None, "file not found") from None
-    except IsADirectoryError:
-        raise SceneError(path, "", None, "is a directory, not a scene file") from None
     except PermissionError:
         raise SceneError(path, "", None, "permission denied") from None
     except UnicodeDecodeError as e:
         raise SceneError(path, "", None, f"not UTF-8 text ({e.reason} at byte {e.start})") from None
     except OSError as e:
         raise SceneError(path, "", None, f"cannot read: {e.strerror}") from None
+    text = text.removeprefix("\ufeff")      # a UTF-8 byte-order mark, as some editors write
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as e:
         raise SceneError(path, "", None, f"malformed TOML: {e}") from None
-    return data, text
+    except ValueError:     # an integer beyond Python's int-string limit (sys.get_int_max_str_digits)
+        raise SceneError(path, "", None, "malformed TOML: an integer literal has more than "
+                                         f"{sys.get_int_max_str_digits()} digits") from None
+    except RecursionError:
+        raise SceneError(path, "", None, "malformed TOML: arrays or inline tables nested too deeply") from None
 
 
 class Reader:
@@ -211,11 +233,6 @@ def as_float(x) -> float:
         return float(x)
     except OverflowError:
         return math.copysign(math.inf, x)
-
-
-def one_line(e: Exception) -> str:
-    text = str(e).strip().splitlines()
-    return text[0] if text else type(e).__name__
 
 
 def fits_f32(m) -> bool:

@@ -18,7 +18,9 @@ import numpy as np
 from .. import d3d
 from ..d3d import FVF, Light, LightSlot, Material, RenderState
 from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
-from .reader import Reader, SceneError, fits_f32, one_line, read_toml, tname
+from ..files import shown
+from .heightfield import read_heightmap
+from .reader import Reader, SceneError, fits_f32, read_toml, tname
 
 
 _TOP_KEYS = {"target", "transform", "camera", "render_state", "material", "light", "draw",
@@ -361,14 +363,12 @@ def _heightfield(r: Reader, t: dict) -> HeightFieldSpec:
         if not isinstance(img, str) or not img:
             raise r.err(tb, "image", "required: a grayscale PNG path relative to the scene file")
         p = (r.path.parent / img)
-        if not p.is_file():
-            raise r.err(tb, "image", f"no such image file: {p}")
+        if not p.exists():
+            raise r.err(tb, "image", f"no such image file: {shown(p)}")
         try:
-            from PIL import Image
-            with Image.open(p) as im:
-                im.load()
-        except Exception as e:  # Pillow reports unreadable images with several exception types
-            raise r.err(tb, "image", f"not a readable image: {p} ({one_line(e)})") from None
+            read_heightmap(p)
+        except ValueError as e:
+            raise r.err(tb, "image", f"{shown(p)}: {e}" if shown(p) not in str(e) else str(e)) from None
         spec = replace(spec, image=p, spacing=r.number(t, "spacing", tb, 32.0, lo=0.0, lo_open=True),
                        scale=r.number(t, "scale", tb, 255.0),
                        origin=r.vector(t, "origin", tb, 2, (0.0, 0.0)))

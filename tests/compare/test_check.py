@@ -169,8 +169,8 @@ def test_gl_coverage_from_two_clears(renderer, lit_scene):
 def test_check_exits_1_outside_tolerance(lit_scene, monkeypatch, capsys):
     import app.reference as reference
 
-    def shifted(scene):
-        img, cov = render(scene)
+    def shifted(scene, draws=None):
+        img, cov = render(scene, draws)
         return np.roll(img, 3, axis=1), np.roll(cov, 3, axis=1)
     monkeypatch.setattr(reference, "render", shifted)
     args = argparse.Namespace(scene=str(lit_scene), json=True, width=None, height=None, backend="egl",

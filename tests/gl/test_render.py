@@ -217,7 +217,7 @@ def test_shots_refuses_two_scenes_with_one_output(tmp_path):
         (tmp_path / d / "x.toml").write_text("[target]\nwidth = 8\nheight = 8\n")
     p = run_app("shots", tmp_path / "a" / "x.toml", tmp_path / "b" / "x.toml", "-o", tmp_path / "out")
     assert p.returncode == 2 and "would overwrite the output of" in p.stderr
-    assert not list((tmp_path / "out").iterdir())
+    assert not (tmp_path / "out").exists()      # refused before anything, the folder included
 
 
 def test_colour1_is_cs_times_s_alpha_included(egl):
