@@ -31,10 +31,10 @@ def read_heightmap(path) -> np.ndarray:
         check_regular_input(path, "height map image")
     except PathError as e:
         raise ValueError(str(e)) from None
+    from PIL import Image
     with warnings.catch_warnings():
         warnings.simplefilter("error")        # Pillow's DecompressionBombWarning is refused here, not printed
         try:
-            from PIL import Image
             with Image.open(path) as im:
                 w, h = im.size
                 if w * h > HEIGHTMAP_MAX_PIXELS:
@@ -47,6 +47,10 @@ def read_heightmap(path) -> np.ndarray:
                 raw, white = np.asarray(im, dtype=np.float64), GRAYSCALE_WHITE[im.mode]
         except ValueError:
             raise
+        except (Image.DecompressionBombWarning, Image.DecompressionBombError) as e:   # raised by open()
+            size = str(e).split(")")[0].split("(")[-1]       # "178756900 pixels"
+            raise ValueError(f"{size}; a height map may have at most {HEIGHTMAP_MAX_PIXELS} (4096x4096) "
+                             "samples") from None
         except (Exception, Warning) as e:     # Pillow reports bad images with many exception types
             first = (str(e).strip().splitlines() or [type(e).__name__])[0]
             raise ValueError(f"not a readable image ({first})") from None
