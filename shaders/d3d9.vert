@@ -1,7 +1,11 @@
 // Vertex stage: D3D9's transform and, except in PERPIXEL, its lighting.
 // Prepended by app/variants.py: #version, the variant's #defines, then d3d9_lighting.glsl.
 
+#if FVF_XYZRHW
+in vec4 in_position;    // D3DFVF_XYZRHW: x, y in back-buffer pixels (D3D pixel centres on integers), z, rhw
+#else
 in vec3 in_position;
+#endif
 #if FVF_NORMAL
 in vec3 in_normal;
 #endif
@@ -31,6 +35,11 @@ out vec4 v_specular;
 #else
 SHADE_QUALIFIER out vec4 v_color0;
 SHADE_QUALIFIER out vec4 v_color1;
+#endif
+#if FEEDBACK
+out vec4 v_clip;              // D3D's clip position, for ProcessVertices (`process`)
+#endif
+#if !SHADE_PERPIXEL
 // What the output merge adds to colour0: colour1.rgb under SPECULARENABLE, else 0. Decided here, per
 // vertex, so that the fragment stage is the same code in the specialised and the uber variant (a
 // runtime select there lets a compiler fuse the interpolation differently: 1 LSB apart on Mesa 25).
@@ -39,9 +48,22 @@ SHADE_QUALIFIER out vec3 v_specular_add;
 
 void main()
 {
-    vec3 P = (vec4(in_position, 1.0) * u_world_view).xyz;
+#if FVF_XYZRHW
+    // Pre-transformed: back to D3D clip space with w = 1/rhw, so that depth, clipping and
+    // perspective-correct interpolation take the same GL path as transformed vertices. Never lit.
+    float w = 1.0 / in_position.w;
+    vec4 clip = vec4((in_position.x * 2.0 * u_pixel_offset.x - 1.0) * w,
+                     (1.0 - in_position.y * 2.0 * u_pixel_offset.y) * w, in_position.z * w, w);
+    vec3 P = vec3(0.0);
+#else
+    // D3D9 transforms the whole 4-vector: clip = P4·Projection, and lighting uses P4.xyz / P4.w (the same
+    // as P4.xyz, exactly, when World·View is affine and w is 1). A w of 0 keeps P finite (±FLT_MAX).
+    vec4 P4 = vec4(in_position, 1.0) * u_world_view;
+    vec3 P = P4.w != 0.0 ? finite3(P4.xyz / P4.w) : sign(P4.xyz) * D3D_FLT_MAX;
+    vec4 clip = P4 * u_projection;
+#endif
 #if FVF_NORMAL
-    vec3 N = in_normal * u_normal_matrix;
+    vec3 N = in_normal * u_normal_matrix;   // upper-left 3x3 of the 4x4 inverse-transpose (CPU)
 #else
     vec3 N = vec3(0.0);
 #endif
@@ -66,9 +88,11 @@ void main()
     v_specular_add = STATE_SPECULAR ? v_color1.rgb : vec3(0.0);
 #endif
 
+#if FEEDBACK
+    v_clip = clip;
+#endif
     // D3D clip space to GL: x shifted half a pixel, y mirrored so that GL's window row 0 is D3D's top
     // row (and the framebuffer reads back top row first), z from 0..w to -w..w.
-    vec4 clip = vec4(P, 1.0) * u_projection;
     gl_Position = vec4(clip.x + clip.w * u_pixel_offset.x,
                        -clip.y + clip.w * u_pixel_offset.y,
                        2.0 * clip.z - clip.w,

@@ -57,16 +57,18 @@ uniform ivec4 u_sources;             // diffuse, specular, ambient, emissive mat
 #define SOURCES ivec4(DIFFUSE_SOURCE, SPECULAR_SOURCE, AMBIENT_SOURCE, EMISSIVE_SOURCE)
 #endif
 
-struct Sums { vec3 ambient; vec3 diffuse; vec4 specular; };   // specular keeps Ls.a: colour1 = Cs·S
+struct Sums { vec3 ambient; vec3 diffuse; vec3 specular; };
 
-// D3D9 treats 0·x as 0 even for x = inf (its legacy multiply), where IEEE gives NaN. Keeping every
-// factor that can blow up (1/Atten, pow) and every light sum finite gives the same saturated result with
-// plain multiplies: 0·FLT_MAX = 0, and anything else that large saturates.
+// No NaN can reach a pixel, by construction. D3D9 treats 0·x as 0 even for x = inf (its legacy
+// multiply), where IEEE gives NaN; the same saturated result comes from keeping every value finite:
+// every input is finite (the loader checks), every factor that can blow up (1/Atten, pow) and every
+// product and sum of the light loop is bounded to ±FLT_MAX, and a product of two finite values is never
+// NaN. Then 0·FLT_MAX = 0, and anything that large saturates as inf would.
 #define D3D_FLT_MAX 3.402823466e+38
 float finite_rcp(float x) { return x > 0.0 ? min(1.0 / x, D3D_FLT_MAX) : D3D_FLT_MAX; }
 float finite_pow(float x, float y) { return min(pow(x, y), D3D_FLT_MAX); }
+float finite1(float v) { return clamp(v, -D3D_FLT_MAX, D3D_FLT_MAX); }
 vec3 finite3(vec3 v) { return clamp(v, vec3(-D3D_FLT_MAX), vec3(D3D_FLT_MAX)); }
-vec4 finite4(vec4 v) { return clamp(v, vec4(-D3D_FLT_MAX), vec4(D3D_FLT_MAX)); }
 
 vec4 material_color(int source, vec4 material, vec4 color1, vec4 color2)
 {
@@ -76,10 +78,10 @@ vec4 material_color(int source, vec4 material, vec4 color1, vec4 color2)
 // One light's contribution given its direction L (unit, towards the light) and Atten·Spot.
 void add_light(int i, vec3 P, vec3 N, vec3 L, float scale, inout Sums s)
 {
-    s.ambient += u_light_ambient[i].rgb * scale;
+    s.ambient = finite3(s.ambient + finite3(u_light_ambient[i].rgb * scale));
     if (!STATE_HAS_NORMAL) return;                 // N = 0: no diffuse, no specular
-    float NdotL = dot(N, L);
-    s.diffuse += u_light_diffuse[i].rgb * (max(NdotL, 0.0) * scale);
+    float NdotL = finite1(dot(N, L));              // |N| > 1 is allowed (NORMALIZENORMALS off)
+    s.diffuse = finite3(s.diffuse + finite3(u_light_diffuse[i].rgb * finite1(max(NdotL, 0.0) * scale)));
     if (!STATE_SPECULAR || !(NdotL > 0.0)) return;
     // Towards the eye: the eye sits at the view-space origin (LOCALVIEWER) or infinitely far down -z.
     vec3 E = vec3(0.0, 0.0, -1.0);
@@ -101,7 +103,7 @@ void add_light(int i, vec3 P, vec3 N, vec3 L, float scale, inout Sums s)
         if (!(NdotH > 0.0)) return;
         factor = u_mat_power == 0.0 ? 1.0 : finite_pow(NdotH, u_mat_power);
     }
-    s.specular += u_light_specular[i] * (factor * scale);
+    s.specular = finite3(s.specular + finite3(u_light_specular[i].rgb * finite1(factor * scale)));
 }
 
 void directional_light(int i, vec3 P, vec3 N, inout Sums s)
@@ -112,7 +114,7 @@ void directional_light(int i, vec3 P, vec3 N, inout Sums s)
 // Point and spot: direction and distance attenuation with Range as a hard cut.
 float distance_attenuation(int i, vec3 P, out vec3 L)
 {
-    vec3 delta = u_light_position[i] - P;
+    vec3 delta = finite3(u_light_position[i] - P);
     float d = length(delta);
     L = d > 0.0 ? delta / d : vec3(0.0);           // a light exactly at the vertex lights no N·L
     if (d > u_light_range[i]) return 0.0;
@@ -149,11 +151,12 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
         color1 = vspecular;
         return;
     }
+    N = finite3(N);                                 // normal·M can overflow for a huge normal
     if (STATE_NORMALIZE) {
         float len = length(N);
-        N = len > 0.0 ? N / len : vec3(0.0);        // normalize(vec3(0)) would be NaN
+        N = len > 0.0 ? N / len : vec3(0.0);        // normalize(vec3(0)) would be NaN; len = inf gives 0
     }
-    Sums s = Sums(vec3(0.0), vec3(0.0), vec4(0.0));
+    Sums s = Sums(vec3(0.0), vec3(0.0), vec3(0.0));
 #if UBER
     for (int i = 0; i < 8; ++i) {
         if (i >= u_light_count) break;
@@ -164,15 +167,14 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
 #else
     LIGHT_CALLS
 #endif
-    s.ambient = finite3(s.ambient);                 // sums of huge Atten overflow to inf
-    s.diffuse = finite3(s.diffuse);
-    s.specular = finite4(s.specular);
     ivec4 src = SOURCES;
     vec4 Cd = material_color(src.x, u_mat_diffuse, vdiffuse, vspecular);
     vec4 Cs = material_color(src.y, u_mat_specular, vdiffuse, vspecular);
     vec4 Ca = material_color(src.z, u_mat_ambient, vdiffuse, vspecular);
     vec4 Ce = material_color(src.w, u_mat_emissive, vdiffuse, vspecular);
-    vec3 rgb = Ce.rgb + Ca.rgb * u_global_ambient.rgb + Ca.rgb * s.ambient + Cd.rgb * s.diffuse;
+    vec3 rgb = finite3(Ce.rgb + Ca.rgb * u_global_ambient.rgb + finite3(Ca.rgb * s.ambient)
+                       + finite3(Cd.rgb * s.diffuse));
     color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);
-    color1 = STATE_SPECULAR ? clamp(Cs * s.specular, 0.0, 1.0) : vspecular;
+    // colour1.a is the specular source's own alpha: the lights' Specular.a plays no part.
+    color1 = STATE_SPECULAR ? clamp(vec4(finite3(Cs.rgb * s.specular), Cs.a), 0.0, 1.0) : vspecular;
 }

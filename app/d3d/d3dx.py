@@ -39,16 +39,17 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
 
 
 def normal_matrix(world_view: np.ndarray) -> np.ndarray:
-    """The 3x3 that carries row-vector normals into view space: inverse-transpose of World·View.
+    """The 3x3 that carries row-vector normals into view space: the upper-left 3x3 of the inverse-transpose
+    of the FULL 4x4 World·View (Windows inverts the 4x4; for an affine matrix that is the inverse of the
+    3x3, for a projective one it is not).
 
-    When World·View is singular D3D9 falls back to the matrix itself. "Singular" is judged at float32
+    When the 4x4 is singular D3D9 falls back to World·View's own 3x3. "Singular" is judged at float32
     precision and independent of scale: |det| against the product of the row lengths (Hadamard's bound,
-    which |det| reaches for orthogonal rows), so a rank-2 matrix whose float64 determinant is a rounding
+    which |det| reaches for orthogonal rows), so a rank-3 matrix whose float64 determinant is a rounding
     residue (1e-17) counts as singular instead of giving an "inverse" of 1e16.
     """
-    m3 = np.asarray(world_view, dtype=np.float64)[:3, :3]
-    bound = float(np.prod(np.linalg.norm(m3, axis=1)))
-    if not abs(float(np.linalg.det(m3))) > FLT_EPSILON * bound:
-        return m3.copy()
-    return np.linalg.inv(m3).T
-
+    m = np.asarray(world_view, dtype=np.float64)
+    bound = float(np.prod(np.linalg.norm(m, axis=1)))
+    if not abs(float(np.linalg.det(m))) > FLT_EPSILON * bound:
+        return m[:3, :3].copy()
+    return np.linalg.inv(m).T[:3, :3]

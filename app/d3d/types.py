@@ -29,29 +29,33 @@ CULLMODES = ("none", "cw", "ccw")
 FILLMODES = ("point", "wireframe", "solid")
 CMPFUNCS = ("never", "less", "equal", "lessequal", "greater", "notequal", "greaterequal", "always")
 PRIMITIVES = ("trianglelist", "trianglestrip", "trianglefan")
-FVF_PARTS = ("xyz", "normal", "diffuse", "specular")  # D3DFVF bit order = memory order
+FVF_PARTS = ("xyz", "xyzrhw", "normal", "diffuse", "specular")  # D3DFVF bit order = memory order
 
 
 @dataclass(frozen=True)
 class FVF:
-    """A flexible vertex format: which of D3DFVF_XYZ|NORMAL|DIFFUSE|SPECULAR a vertex carries."""
+    """A flexible vertex format: D3DFVF_XYZ (or D3DFVF_XYZRHW, pre-transformed) and which of
+    D3DFVF_NORMAL|DIFFUSE|SPECULAR a vertex carries."""
     normal: bool = False
     diffuse: bool = False
     specular: bool = False
+    rhw: bool = False            # D3DFVF_XYZRHW: [x, y, z, rhw] in back-buffer pixels, never transformed or lit
 
     @classmethod
     def parse(cls, text: str) -> "FVF":
         parts = [p.strip() for p in text.lower().split("|")]
-        return cls(normal="normal" in parts, diffuse="diffuse" in parts, specular="specular" in parts)
+        return cls(normal="normal" in parts, diffuse="diffuse" in parts, specular="specular" in parts,
+                   rhw="xyzrhw" in parts)
 
     @property
     def name(self) -> str:
-        return "|".join(p for p in FVF_PARTS if p == "xyz" or getattr(self, p))
+        position = "xyzrhw" if self.rhw else "xyz"
+        return "|".join([position] + [p for p in FVF_PARTS[2:] if getattr(self, p)])
 
     @property
     def dtype(self) -> np.dtype:
         """The vertex as D3D lays it out in memory, byte for byte, in FVF order with no padding."""
-        fields = [("position", "<f4", (3,))]
+        fields = [("position", "<f4", (4 if self.rhw else 3,))]
         if self.normal:
             fields.append(("normal", "<f4", (3,)))
         if self.diffuse:

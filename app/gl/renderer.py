@@ -25,7 +25,7 @@ DEPTH_FUNCS = {"never": "0", "less": "<", "equal": "==", "lessequal": "<=", "gre
                "notequal": "!=", "greaterequal": ">=", "always": "1"}
 ATTRIBUTE_FORMATS = {"position": ("3f", "in_position"), "normal": ("3f", "in_normal"),
                      "diffuse": ("4f1", "in_diffuse"), "specular": ("4f1", "in_specular")}
-ATTRIBUTE_SIZES = {"3f": 12, "4f1": 4}
+ATTRIBUTE_SIZES = {"3f": 12, "4f": 16, "4f1": 4}
 LIGHT_TYPE_CODES = {"directional": 0, "point": 1, "spot": 2}
 UPLOADS = ("up", "static")
 GL_FRONT_AND_BACK = 0x0408
@@ -102,9 +102,9 @@ class Renderer:
         slot = (key, feedback)
         prog = self.programs.get(slot)
         if prog is None:
-            vs = assemble(key, "vert")
+            vs = assemble(key, "vert", feedback=feedback)
             if feedback:
-                prog = self.ctx.program(vertex_shader=vs, varyings=["v_color0", "v_color1"])
+                prog = self.ctx.program(vertex_shader=vs, varyings=["v_color0", "v_color1", "v_clip"])
             else:
                 prog = self.ctx.program(vertex_shader=vs, fragment_shader=assemble(key, "frag"))
             self.programs[slot] = prog
@@ -138,7 +138,7 @@ class Renderer:
             fvf = draw.fvf
             _set(prog, "u_light_count", lights["u_light_count"])
             _set(prog, "u_light_type", lights["u_light_type"])
-            _set(prog, "u_lighting", st.lighting)
+            _set(prog, "u_lighting", st.lighting and not fvf.rhw)   # XYZRHW is never lit
             _set(prog, "u_specular", st.specularenable)
             _set(prog, "u_reflect", st.specular_model == "reflect")
             _set(prog, "u_localviewer", st.localviewer)
@@ -155,6 +155,8 @@ class Renderer:
         fmt, names = [], []
         for field in draw.vertices.dtype.names:
             f, name = ATTRIBUTE_FORMATS[field]
+            if field == "position" and draw.fvf.rhw:
+                f = "4f"                               # D3DFVF_XYZRHW: x, y, z, rhw
             if prog.get(name, None) is None:
                 fmt.append(f"{ATTRIBUTE_SIZES[f]}x")
             else:
@@ -297,10 +299,16 @@ class Renderer:
 
         Lighting is read back per vertex, apart from rasterization, as D3D9's vertex pipeline outputs it.
         """
-        self.make_current()
-        return self._vertex_colors(scene, draw, uber)
+        _, c0, c1 = self.process_vertices(scene, draw, uber)
+        return c0, c1
 
-    def _vertex_colors(self, scene, draw, uber):
+    def process_vertices(self, scene: Scene, draw: Draw, uber: bool = False):
+        """D3D9's ProcessVertices for `draw`: (clip position, colour0, colour1), float32 (N, 4) each, read
+        back with transform feedback from the same vertex shader the frame uses."""
+        self.make_current()
+        return self._process_vertices(scene, draw, uber)
+
+    def _process_vertices(self, scene, draw, uber):
         size = (scene.target.width, scene.target.height)
         key = self.variant_key(scene, draw, uber)
         if key.shade != "gouraud":
@@ -308,16 +316,16 @@ class Renderer:
         prog = self.program(key, feedback=True)
         self._uniforms(prog, scene, draw, light_uniforms(scene), key, size)
         vbo = self.ctx.buffer(draw.vertices.tobytes())
-        out = self.ctx.buffer(reserve=draw.vertex_count * 32)
+        out = self.ctx.buffer(reserve=draw.vertex_count * 48)
         vao = self._vertex_array(prog, draw, (vbo, None))
         # A draw needs a complete framebuffer even with rasterizer discard: a surfaceless EGL context has
         # none by default (GL_INVALID_FRAMEBUFFER_OPERATION, nothing captured), so bind ours.
         self._framebuffer(size).use()
         vao.transform(out, mode=moderngl.POINTS, vertices=draw.vertex_count)
-        data = np.frombuffer(out.read(), dtype="f4").reshape(draw.vertex_count, 2, 4).copy()
+        data = np.frombuffer(out.read(), dtype="f4").reshape(draw.vertex_count, 3, 4).copy()
         for o in (vao, vbo, out):
             o.release()
-        return data[:, 0], data[:, 1]
+        return data[:, 2], data[:, 0], data[:, 1]
 
     def release(self) -> None:
         self.make_current()

@@ -35,6 +35,11 @@ class VariantKey:
     def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False) -> "VariantKey":
         """The smallest key that renders this draw exactly: dead states are normalised away."""
         shade = "gouraud" if state.shademode == "phong" else state.shademode
+        if fvf.rhw:
+            # Pre-transformed vertices are never lit, whatever LIGHTING says: only the vertex colours
+            # remain, and per-pixel lighting of nothing is Gouraud shading of them.
+            return cls(fvf=fvf, shade="flat" if shade == "flat" else "gouraud", uber=uber, lighting=False,
+                       specular=state.specularenable and not uber)
         if uber:
             return cls(fvf=fvf, shade=shade, uber=True)
         if not state.lighting:
@@ -51,7 +56,8 @@ class VariantKey:
                    normalizenormals=state.normalizenormals and fvf.normal, sources=sources)
 
     def defines(self) -> dict:
-        d = {"UBER": int(self.uber), "FVF_NORMAL": int(self.fvf.normal), "FVF_DIFFUSE": int(self.fvf.diffuse),
+        d = {"UBER": int(self.uber), "FVF_XYZRHW": int(self.fvf.rhw), "FVF_NORMAL": int(self.fvf.normal),
+             "FVF_DIFFUSE": int(self.fvf.diffuse),
              "FVF_SPECULAR": int(self.fvf.specular), "SHADE_FLAT": int(self.shade == "flat"),
              "SHADE_PERPIXEL": int(self.shade == "perpixel")}
         if self.uber:
@@ -85,8 +91,9 @@ def _read(name: str) -> str:
     return (SHADER_DIR / name).read_text()
 
 
-def assemble(key: VariantKey, stage: str) -> str:
-    """GLSL source for one stage ("vert" or "frag"): version, defines, lighting library, stage file."""
+def assemble(key: VariantKey, stage: str, feedback: bool = False) -> str:
+    """GLSL source for one stage ("vert" or "frag"): version, defines, lighting library, stage file.
+    `feedback`: the vertex stage also writes D3D's clip position (v_clip) for transform feedback."""
     lines = [GLSL_VERSION, f"// variant: {key.label}"]
-    lines += [f"#define {k} {v}" for k, v in key.defines().items()]
+    lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback)}.items()]
     return "\n".join(lines) + "\n#line 1 1\n" + _read("d3d9_lighting.glsl") + "\n#line 1 2\n" + _read(f"d3d9.{stage}")

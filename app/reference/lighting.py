@@ -7,7 +7,7 @@ All vectors are in view space (eye at the origin looking along +z, left-handed, 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -66,11 +66,17 @@ def safe_normalize(v: np.ndarray) -> np.ndarray:
 
 def view_space(positions: np.ndarray, normals: Optional[np.ndarray], world: np.ndarray, view: np.ndarray,
                normalizenormals: bool) -> tuple:
-    """P = position·World·View and N = normal·inverse-transpose(World·View) (normalised only when
-    NORMALIZENORMALS is TRUE; zero normals stay zero; no normal means N = 0)."""
+    """P = P4.xyz / P4.w with P4 = (position, 1)·World·View, and N = normal·M with M the upper-left 3x3
+    of the inverse-transpose of the 4x4 World·View (normalised only when NORMALIZENORMALS is TRUE; zero
+    normals stay zero; no normal means N = 0). A w of 0 puts the point at ±FLT_MAX, as 1/0 = inf and
+    0·inf = 0 would, kept finite."""
     wv = np.asarray(world, np.float64) @ np.asarray(view, np.float64)
     pos = np.asarray(positions, np.float64)
-    P = pos @ wv[:3, :3] + wv[3, :3]
+    P4 = pos @ wv[:3] + wv[3]
+    w = P4[:, 3:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        P = np.where(w != 0, P4[:, :3] / np.where(w != 0, w, 1.0), np.sign(P4[:, :3]) * d3d.FLT_MAX)
+    P = np.clip(P, -d3d.FLT_MAX, d3d.FLT_MAX)
     if normals is None:
         return P, np.zeros_like(P)
     N = np.asarray(normals, np.float64) @ d3d.normal_matrix(wv)
@@ -142,7 +148,7 @@ def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Op
 
     A = np.zeros((3, n))             # ambient and diffuse alpha are never used (alpha = Cd.a)
     D = np.zeros((3, n))
-    S = np.zeros((4, n))
+    S = np.zeros((3, n))
     power = float(material.power)
     E = _normalize3(-P) if state.localviewer else EYE_DIRECTION_INFINITE[:, None]
     for lt in lights:
@@ -177,12 +183,17 @@ def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Op
             factor = lit.astype(np.float64)
         else:
             factor = np.where(lit, np.power(np.where(lit, base, 1.0), power), 0.0)
-        S += _mul(lt.specular[:, None], _mul(factor, atten))
+        S += _mul(lt.specular[:3, None], _mul(factor, atten))
 
     c0 = np.empty((4, n))
     c0[:3] = Ce[:3] + Ca[:3] * Ga[:3] + _mul(Ca[:3], A) + _mul(Cd[:3], D)
     c0[3] = Cd[3]
-    c1 = _mul(Cs, S) if state.specularenable else vertex_spec
+    if state.specularenable:     # colour1.a is Cs.a: the lights' Specular.a plays no part
+        c1 = np.empty((4, n))
+        c1[:3] = _mul(Cs[:3], S)
+        c1[3] = Cs[3]
+    else:
+        c1 = vertex_spec
     return np.clip(c0, 0.0, 1.0).T, np.clip(np.broadcast_to(c1, (4, n)), 0.0, 1.0).T
 
 
@@ -204,5 +215,9 @@ def vertex_colors(scene, draw, lights: Optional[list] = None) -> tuple:
     if lights is None:
         lights = view_lights(scene.lights, scene.view)
     pos, nrm, c1, c2 = vertex_inputs(draw)
-    P, N = view_space(pos, nrm, draw.world, scene.view, state.normalizenormals)
+    if draw.fvf.rhw:      # D3DFVF_XYZRHW: never lit, whatever LIGHTING says
+        state = replace(state, lighting=False)
+        P, N = np.zeros((len(pos), 3)), np.zeros((len(pos), 3))
+    else:
+        P, N = view_space(pos, nrm, draw.world, scene.view, state.normalizenormals)
     return shade(P, N, c1, c2, draw.fvf, state, scene.material, lights)

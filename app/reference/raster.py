@@ -36,6 +36,16 @@ def clip_space(positions: np.ndarray, world, view, projection) -> np.ndarray:
     return p @ m[:3] + m[3]
 
 
+def pretransformed_clip(positions: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(N, 4) clip coordinates of D3DFVF_XYZRHW vertices ([x, y, z, rhw] in back-buffer pixels): the
+    screen position taken back through D3D's viewport with w = 1/rhw, as the GL renderer feeds them."""
+    p = np.asarray(positions, np.float64)
+    w = 1.0 / p[:, 3]
+    x_ndc = 2.0 * p[:, 0] / width - 1.0
+    y_ndc = 1.0 - 2.0 * p[:, 1] / height
+    return np.stack([x_ndc * w, y_ndc * w, p[:, 2] * w, w], axis=1)
+
+
 def clip_planes(width: int, height: int) -> np.ndarray:
     """(6, 4) planes on D3D clip coordinates whose dot product is the distance llvmpipe clips by.
 

@@ -77,7 +77,7 @@ def prepare(scene, draw, lights) -> Optional[_Prepared]:
     tris = draw.triangles()
     if len(tris) == 0:
         return None
-    if state.shademode != "perpixel":
+    if state.shademode != "perpixel" or draw.fvf.rhw:     # XYZRHW is never lit: nothing to do per pixel
         c0, c1 = vertex_colors(scene, draw, lights)
         attrs = np.array(c0)
         if state.specularenable:
@@ -89,7 +89,10 @@ def prepare(scene, draw, lights) -> Optional[_Prepared]:
         layout = ("P", "N") + (("color1",) if col1 is not None else ()) + (("color2",) if col2 is not None else ())
         attrs = np.concatenate([P, N] + [c for c in (col1, col2) if c is not None], axis=1)
     pos = draw.vertices["position"].astype(np.float64)
-    clip = raster.clip_space(pos, draw.world, scene.view, scene.projection)
+    if draw.fvf.rhw:
+        clip = raster.pretransformed_clip(pos, W, H)
+    else:
+        clip = raster.clip_space(pos, draw.world, scene.view, scene.projection)
     verts = np.concatenate([clip, attrs], axis=1)[tris]                     # (T, 3, 4 + M)
     clipped, source, edges = raster.clip_triangles(verts, W, H)
     flat_all = attrs[tris[:, 0]] if state.shademode == "flat" else None   # the first vertex, always
@@ -99,7 +102,7 @@ def prepare(scene, draw, lights) -> Optional[_Prepared]:
 
 def _batch_key(draw):
     st = draw.render_state
-    return (st, draw.fvf if st.shademode == "perpixel" else None)
+    return (st, draw.fvf if st.shademode == "perpixel" or draw.fvf.rhw else None)
 
 
 def draw_batch(scene, draws: list, parts: list, color, depth, covered, lights) -> None:
@@ -171,7 +174,7 @@ def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
     a temporary and may be overwritten."""
     state = draw.render_state
     v = _split(values, layout)
-    if state.shademode != "perpixel":
+    if "color" in v:
         return to_unorm8(v["color"], overwrite=True)
     N = safe_normalize(v["N"]) if state.normalizenormals else v["N"]
     c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.material, lights)

@@ -91,6 +91,8 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
                 _check_block_extent(r, item, t, heightfield)
                 wv = d3d.translation(*blocks[0].origin) @ item.world @ view   # as geometry.block_draw
                 has_normal = True
+            elif item.fvf.rhw:
+                continue                       # pre-transformed: World and View never touch it
             else:
                 wv = item.world @ view
                 has_normal = item.fvf.normal
@@ -262,17 +264,24 @@ def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
     primitive = r.choice(t, "primitive", tb, d3d.PRIMITIVES, "trianglelist")
     fvf_text = t.get("fvf", "xyz")
     if not isinstance(fvf_text, str):
-        raise r.err(tb, "fvf", f"must be a string like \"xyz|normal|diffuse\", got {tname(fvf_text)}")
+        raise r.err(tb, "fvf", f"must be a string like \"xyz|normal|diffuse\" or \"xyzrhw|diffuse\", "
+                               f"got {tname(fvf_text)}")
     parts = [p.strip().lower() for p in fvf_text.split("|")]
     for p in parts:
         if p not in d3d.FVF_PARTS:
             raise r.err(tb, "fvf", f"unknown part {p!r}; allowed: {', '.join(d3d.FVF_PARTS)} joined by |")
-    if "xyz" not in parts:
-        raise r.err(tb, "fvf", "must include xyz (D3DFVF_XYZ)")
+    if ("xyz" in parts) == ("xyzrhw" in parts):
+        raise r.err(tb, "fvf", "must include xyz (D3DFVF_XYZ) or xyzrhw (D3DFVF_XYZRHW, pre-transformed)"
+                    if "xyz" not in parts else "give xyz or xyzrhw, not both")
     fvf = FVF.parse(fvf_text)
+    if fvf.rhw and fvf.normal:
+        raise r.err(tb, "fvf", "xyzrhw vertices are pre-transformed and never lit, so they take no normal "
+                               "(use xyzrhw, xyzrhw|diffuse or xyzrhw|diffuse|specular)")
 
-    pos = r.array(t, "positions", tb, 3, required=True)
+    pos = r.array(t, "positions", tb, 4 if fvf.rhw else 3, required=True)
     n = len(pos)
+    if fvf.rhw:
+        _check_rhw(r, pos[:, 3], tb)
     verts = np.zeros(n, dtype=fvf.dtype)
     verts["position"] = pos
     for key, has, col in (("normals", fvf.normal, None), ("diffuse", fvf.diffuse, "diffuse"),
@@ -310,6 +319,15 @@ def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
     w, st = _draw_state(r, t, tb, world, state)
     return Draw(primitive=primitive, fvf=fvf, vertices=verts, indices=indices, world=w, render_state=st,
                 where=tb)
+
+
+def _check_rhw(r: Reader, rhw: np.ndarray, tb: str) -> None:
+    """rhw = 1/w drives perspective-correct interpolation: it must be > 0, and 1/rhw a 32-bit float."""
+    bad = ~(rhw >= 1.0 / d3d.FLT_MAX)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise r.err(tb, f"positions[{i}][3]", f"rhw (1/w) must be > 0 with 1/rhw a finite 32-bit float "
+                                              f"(>= {1.0 / d3d.FLT_MAX:.3g}), got {rhw[i]:g}")
 
 
 def _block(r: Reader, t: dict, i: int, world, state) -> Block:
