@@ -1,11 +1,13 @@
-"""What the bench measures: the lab terrain at each grid density and shade mode, and the run settings."""
+"""What the bench measures: the lab terrain at each grid density and shade mode, the frame
+configurations drawn from it (scene, draws, upload path, uber shader or not), the CPU-side block work,
+and the run settings."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..resources import SCENE_DIR
-from ..scene import Block, Scene, load_scene
+from ..scene import Block, Draw, HeightField, Scene, block_draw, frame_draws, load_scene
 
 BASE_SCENE = SCENE_DIR / "lab" / "terrain_gouraud.toml"
 DENSITIES = (8, 16, 32, 64)
@@ -13,6 +15,8 @@ SHADES = ("flat", "gouraud", "perpixel", "perpixel+normalize")
 # "perpixel+normalize" is perpixel with D3DRS_NORMALIZENORMALS TRUE: the interpolated normal is shortened
 # between vertices, and without renormalising, (N.H)^Power loses the highlights.
 VARIANT_SHADES = ("flat", "gouraud", "perpixel")
+COMPARE_CELLS = 32                # where the uber shader and the NumPy reference meet the specialised frame
+UPLOAD_CELLS = (32, 64)           # densities at which per-draw upload and the block work are timed
 BLOCK_SIZE = 1024.0               # world units per block side: cell_width = BLOCK_SIZE / cells
 DEFAULT_OUTPUT = Path("out") / "bench"
 
@@ -63,3 +67,79 @@ def lab_scene(base: Scene, cells: int, shade: str) -> Scene:
 
 def base_scene(width: int, height: int) -> Scene:
     return load_scene(BASE_SCENE).with_size(width, height)
+
+
+@dataclass(frozen=True)
+class FrameConfig:
+    """One timed frame: the lab terrain at `cells` and `shade` with its pre-built draws, drawn through
+    `upload` ("static" buffers or per-draw "up") with the specialised or the `uber` shader."""
+    key: str                      # "density/gouraud/32", "uber/gouraud/32", "up/gouraud/32"
+    name: str                     # the row's name in the table and the plot
+    group: str                    # "density", "variants" or "upload"
+    cells: int
+    shade: str
+    scene: Scene
+    draws: tuple
+    upload: str = "static"
+    uber: bool = False
+
+    @property
+    def triangles(self) -> int:
+        return sum(d.triangle_count for d in self.draws)
+
+
+def density_key(shade: str, cells: int) -> str:
+    """The key of the specialised static-buffer frame every uber and upload frame is compared with."""
+    return f"density/{shade}/{cells}"
+
+
+def frame_configs(base: Scene) -> dict:
+    """Every frame configuration, keyed and ordered as the rows: density (each shade at 8..64 cells),
+    the uber shader at COMPARE_CELLS, per-draw upload of gouraud at UPLOAD_CELLS. Each (cells, shade)
+    scene and its draws are built once and shared, so every frame times drawing alone."""
+    built = {}
+
+    def frame(key, name, group, cells, shade, **how) -> FrameConfig:
+        if (cells, shade) not in built:
+            scene = lab_scene(base, cells, shade)
+            built[cells, shade] = scene, tuple(frame_draws(scene))
+        scene, draws = built[cells, shade]
+        return FrameConfig(key, name, group, cells, shade, scene, draws, **how)
+
+    configs = [frame(density_key(shade, cells), f"{shade} {cells}", "density", cells, shade)
+               for shade in SHADES for cells in DENSITIES]
+    configs += [frame(f"uber/{shade}/{COMPARE_CELLS}", f"uber {shade} {COMPARE_CELLS}", "variants",
+                      COMPARE_CELLS, shade, uber=True) for shade in VARIANT_SHADES]
+    configs += [frame(f"up/gouraud/{cells}", f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
+                for cells in UPLOAD_CELLS]
+    return {c.key: c for c in configs}
+
+
+@dataclass(frozen=True)
+class BlockWork:
+    """One lab block at `cells`: generating it on the CPU (block_draw) and uploading its buffers are
+    timed apart from any frame, to show what DrawIndexedPrimitiveUP-style drawing pays per draw."""
+    cells: int
+    block: Block
+    field: HeightField
+    anchor: tuple
+
+    def generate(self) -> Draw:
+        return block_draw(self.block, self.field, self.anchor)
+
+    @property
+    def vertex_count(self) -> int:
+        return (self.cells + 1) ** 2
+
+    @property
+    def upload_bytes(self) -> int:
+        """28-byte vertices (position, normal, D3DCOLOR) and two triangles of 16-bit indices per cell."""
+        return self.vertex_count * 28 + self.cells * self.cells * 12
+
+
+def block_work(base: Scene) -> list:
+    """The first block of `base` at each of UPLOAD_CELLS (same footprint), anchored where the lab puts it."""
+    field = HeightField(base.heightfield)
+    block0 = next(it for it in base.items if isinstance(it, Block))
+    return [BlockWork(cells, replace(block0, cells=cells, cell_width=BLOCK_SIZE / cells), field, block0.origin)
+            for cells in UPLOAD_CELLS]

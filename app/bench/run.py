@@ -22,23 +22,28 @@ its error is defined as 0), density (8..64 cells per block, cell_width = 1024/ce
 stays 2048x2048, under flat, gouraud, perpixel and perpixel with NORMALIZENORMALS), variants (uber
 shader against the specialised ones), upload (DrawIndexedPrimitiveUP-style per-draw upload against
 static buffers; block generation and one block's upload alone, kind "cpu", no image and null errors),
-reference (app.reference's NumPy renderer against GL, when that module exists; its time includes its
-own block generation). Density, variant and reference-comparison frames use static buffers and
+reference (app.reference's NumPy renderer against GL at 32 cells; its time includes its own block
+generation). Density, variant and reference-comparison frames use static buffers and
 pre-built draws, so their times are the frame alone.
+
+The run, step by step (run_bench): build the configurations (configs.frame_configs, block_work), the
+ground truth, time everything (time_everything), render every frame configuration once untimed
+(render_images), turn times and images into rows group by group (floor_row, density_rows, paired_rows
+for variants and upload, block_rows, reference_rows), then add the summary (convergence).
 """
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass
+from functools import partial
 
-import numpy as np
-
+from .. import reference
 from ..gl.contexts import make_current, renderer_name
 from ..gl.renderer import Renderer
-from ..scene import Block, HeightField, block_draw, frame_draws
-from .configs import BLOCK_SIZE, DENSITIES, SHADES, VARIANT_SHADES, Settings, base_scene, lab_scene
+from .configs import (COMPARE_CELLS, DENSITIES, SHADES, Settings, base_scene, block_work, density_key,
+                      frame_configs, lab_scene)
 from .metrics import PSNR_CAP, agreement, error_stats
-from .timing import Floor, Timed, finish, machine_description, measure
+from .timing import Floor, Timed, cpu_run, frame_run, machine_description, measure, time_calls, upload_run
 from .truth import ground_truth
 
 
@@ -46,165 +51,28 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
     """Measure everything; returns the report (the JSON object without file paths)."""
     t_start = time.perf_counter()
     make_current(ctx)        # before Renderer(ctx): it sets the provoking vertex on the current context
-    gl = renderer_name(ctx)
     size = (settings.width, settings.height)
     base = base_scene(*size)
-    renderer = Renderer(ctx)
-    floor = Floor(ctx, size)
-
-    log(f"ground truth at {size[0]}x{size[1]} (float64 ray casting)")
-    truth = ground_truth(lab_scene(base, DENSITIES[-1], "gouraud"))
-    log(f"ground truth: {truth['covered'].sum()} pixels covered, {truth['unresolved']} unresolved, "
-        f"{truth['seconds']:.2f} s")
-
-    # Frame configurations: (scene, draws, upload, uber) behind one closure each.
-    scenes, draws = {}, {}
-    for cells in DENSITIES:
-        for shade in SHADES:
-            scenes[cells, shade] = s = lab_scene(base, cells, shade)
-            draws[cells, shade] = frame_draws(s)
-
-    def frame(cells, shade, upload="static", uber=False):
-        s, d = scenes[cells, shade], draws[cells, shade]
-
-        def run():
-            make_current(ctx)
-            renderer.draw_frame(s, upload=upload, uber=uber, draws=d)
-            t = time.perf_counter()
-            finish(ctx)
-            return t
-        return run
-
-    timed = {"floor": Timed("floor", floor.run)}
-    for cells in DENSITIES:
-        for shade in SHADES:
-            timed[f"density/{shade}/{cells}"] = Timed(f"{shade} {cells}", frame(cells, shade))
-    for shade in VARIANT_SHADES:
-        timed[f"uber/{shade}/32"] = Timed(f"uber {shade} 32", frame(32, shade, uber=True))
-    for cells in (32, 64):
-        timed[f"up/gouraud/{cells}"] = Timed(f"up gouraud {cells}", frame(cells, "gouraud", upload="up"))
-
-    # CPU-side work: block generation and the upload of one block.
-    field_ = HeightField(base.heightfield)
-    block0 = next(it for it in base.items if isinstance(it, Block))
-    anchor = block0.origin
-    for cells in (32, 64):
-        b = replace(block0, cells=cells, cell_width=BLOCK_SIZE / cells)
-        def generate(b=b):
-            block_draw(b, field_, anchor)
-        timed[f"gen/{cells}"] = Timed(f"block_draw {cells}x{cells}", generate)
-        dr = block_draw(b, field_, anchor)
-        vbytes, ibytes = dr.vertices.tobytes(), dr.indices.astype("<u2").tobytes()
-
-        def upload(vbytes=vbytes, ibytes=ibytes):
-            make_current(ctx)
-            vbo, ibo = ctx.buffer(vbytes), ctx.buffer(ibytes)
-            ctx.finish()
-            vbo.release()
-            ibo.release()
-        timed[f"upload/{cells}"] = Timed(f"upload {cells}x{cells} block", upload)
-
-    frames_cfg = [t for k, t in timed.items() if not k.startswith(("gen/", "upload/"))]
-    cpu_cfg = [t for k, t in timed.items() if k.startswith(("gen/", "upload/"))]
-    log(f"timing {len(frames_cfg)} frame configurations: {settings.warmup} warm-up + "
-        f"{settings.rounds} rounds x {settings.frames} frames each")
-    measure(frames_cfg, settings.warmup, settings.rounds, settings.frames)
-    measure(cpu_cfg, 2, settings.rounds, max(1, settings.cpu_repeats // settings.rounds))
-    floor_ms = timed["floor"].ms
-
-    # Images (not timed) and their errors.
-    images = {}
-
-    def image_of(cells, shade, upload="static", uber=False):
-        k = (cells, shade, upload, uber)
-        if k not in images:
-            make_current(ctx)
-            images[k] = renderer.render(scenes[cells, shade], upload=upload, uber=uber, draws=draws[cells, shade])
-        return images[k]
-
-    def errors(img):
-        return error_stats(img, img[..., 3] == 255, truth["image"], truth["covered"])
-
-    results = []
-
-    def add(group, key, name=None, **extra):
-        t = timed[key]
-        r = {"group": group, "name": name or t.key, "kind": extra.pop("kind", "frame"), "ms": t.ms,
-             "ms_iqr": t.iqr_ms, "submit_ms": t.submit_ms, "samples": len(t.samples),
-             "ratio_to_floor": t.ms / floor_ms}
-        r.update({"mean_err": None, "max_err": None, "p99_err": None, "psnr": None})
-        r.update(extra)
-        results.append(r)
-        return r
-
-    fimg = floor.image()
-    add("floor", "floor", "clear + full-screen quad", mean_err=0.0, max_err=0.0, p99_err=0.0, psnr=PSNR_CAP,
-        note="reference point for every ratio_to_floor; its error is defined as 0",
-        pixels=int(fimg.shape[0] * fimg.shape[1]))
-    for shade in SHADES:
-        for cells in DENSITIES:
-            img = image_of(cells, shade)
-            tris = sum(d.triangle_count for d in draws[cells, shade])
-            add("density", f"density/{shade}/{cells}", shade=shade, cells=cells, triangles=tris,
-                upload="static", **errors(img))
-    for shade in VARIANT_SHADES:
-        spec_img, uber_img = image_of(32, shade), image_of(32, shade, uber=True)
-        spec_ms = timed[f"density/{shade}/32"].ms
-        add("variants", f"uber/{shade}/32", shade=shade, cells=32, upload="static",
-            ratio_to_specialised=timed[f"uber/{shade}/32"].ms / spec_ms,
-            max_diff_vs_specialised=agreement(uber_img, spec_img, uber_img[..., 3] == 255)["max_diff"],
-            **errors(uber_img))
-        add("variants", f"density/{shade}/32", f"specialised {shade} 32", shade=shade, cells=32,
-            upload="static", ratio_to_specialised=1.0, max_diff_vs_specialised=0, **errors(spec_img))
-    for cells in (32, 64):
-        up_img, st_img = image_of(cells, "gouraud", upload="up"), image_of(cells, "gouraud")
-        st_ms = timed[f"density/gouraud/{cells}"].ms
-        add("upload", f"up/gouraud/{cells}", shade="gouraud", cells=cells, upload="up",
-            ratio_to_static=timed[f"up/gouraud/{cells}"].ms / st_ms,
-            max_diff_vs_static=agreement(up_img, st_img, up_img[..., 3] == 255)["max_diff"], **errors(up_img))
-        add("upload", f"density/gouraud/{cells}", f"static gouraud {cells}", shade="gouraud", cells=cells,
-            upload="static", ratio_to_static=1.0, max_diff_vs_static=0, **errors(st_img))
-    for cells in (32, 64):
-        add("upload", f"gen/{cells}", kind="cpu", cells=cells, vertices=(cells + 1) ** 2,
-            note="geometry.block_draw: heights, normals, gradient colours, indices (float64 -> float32)")
-        add("upload", f"upload/{cells}", kind="cpu", cells=cells, bytes=(cells + 1) ** 2 * 28 + cells * cells * 12,
-            note="ctx.buffer for vertices and 16-bit indices, ctx.finish, release")
-
-    # GL against the NumPy reference.
-    from .. import reference
-    for shade in settings.reference_shades:
-        s = scenes[32, shade]
-        log(f"reference: {shade} 32 ({settings.reference_runs} run(s))")
-        secs = []
-        for _ in range(max(1, settings.reference_runs)):
-            t0 = time.perf_counter()
-            out = reference.render(s)
-            secs.append(time.perf_counter() - t0)
-        rimg, rcov = out
-        gl_img = image_of(32, shade)
-        gl_cov = gl_img[..., 3] == 255
-        agree = agreement(rimg, gl_img, gl_cov | rcov)
-        ms = float(np.median(secs)) * 1e3
-        gl_ms = timed[f"density/{shade}/32"].ms
-        results.append({"group": "reference", "name": f"reference {shade} 32", "kind": "frame", "ms": ms,
-                        "ms_iqr": [float(np.percentile(secs, q)) * 1e3 for q in (25, 75)],
-                        "submit_ms": None, "samples": len(secs), "ratio_to_floor": ms / floor_ms,
-                        "shade": shade,
-                        "cells": 32, "ratio_to_gl": ms / gl_ms, "gl_ms": gl_ms,
-                        "max_diff_vs_gl": agree["max_diff"], "within_1lsb_vs_gl": agree["within_1lsb"],
-                        **error_stats(rimg, rcov, truth["image"], truth["covered"])})
-
-    renderer.release()
-    floor.release()
-    m = machine_description()
+    frames, blocks = frame_configs(base), block_work(base)
+    truth = truth_of(base, log)
+    renderer, floor = Renderer(ctx), Floor(ctx, size)
+    try:
+        timed = time_everything(ctx, renderer, floor, frames, blocks, settings, log)
+        m = Measured(frames, timed, render_images(ctx, renderer, frames), truth, timed["floor"].ms)
+        results = [floor_row(m, floor.image()), *density_rows(m), *paired_rows(m, "variants", "specialised"),
+                   *paired_rows(m, "upload", "static"), *block_rows(m, blocks), *reference_rows(m, settings, log)]
+    finally:
+        renderer.release()
+        floor.release()
+    gl, machine = renderer_name(ctx), machine_description()
     return {
-        "renderer": f"{gl} on {m['cpu']}, {m['nproc']} CPUs",
+        "renderer": f"{gl} on {machine['cpu']}, {machine['nproc']} CPUs",
         "gl_renderer": gl,
-        "machine": m,
+        "machine": machine,
         "quick": settings.quick,
         "size": list(size),
         "frames": {"warmup": settings.warmup, "timed": settings.timed_frames, "rounds": settings.rounds},
-        "floor_ms": floor_ms,
+        "floor_ms": m.floor_ms,
         "psnr_cap": PSNR_CAP,
         "ground_truth": {"pixels": int(truth["covered"].sum()), "unresolved": truth["unresolved"],
                          "seconds": truth["seconds"]},
@@ -212,6 +80,131 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
         "seconds": time.perf_counter() - t_start,
         "results": results,
     }
+
+
+def truth_of(base, log) -> dict:
+    """The float64 ground truth every frame's error is measured against: the analytic surface does not
+    depend on cells or shade mode, so one truth (traced for the densest gouraud scene) serves all."""
+    size = (base.target.width, base.target.height)
+    log(f"ground truth at {size[0]}x{size[1]} (float64 ray casting)")
+    truth = ground_truth(lab_scene(base, DENSITIES[-1], "gouraud"))
+    log(f"ground truth: {truth['covered'].sum()} pixels covered, {truth['unresolved']} unresolved, "
+        f"{truth['seconds']:.2f} s")
+    return truth
+
+
+def time_everything(ctx, renderer, floor, frames: dict, blocks: list, settings: Settings, log) -> dict:
+    """Timed results by key ("floor", every frame key, "gen/<cells>", "upload/<cells>"). All frames are
+    measured in one interleaved pass so machine load hits them alike; the CPU block work in another,
+    since it has no frame to finish and would only blur the frames' rounds."""
+    timed = {"floor": Timed("floor", floor.run)}
+    timed.update({key: Timed(cfg.name, frame_run(ctx, renderer, cfg)) for key, cfg in frames.items()})
+    cpu = {}
+    for b in blocks:
+        cpu[f"gen/{b.cells}"] = Timed(f"block_draw {b.cells}x{b.cells}", cpu_run(b.generate))
+        cpu[f"upload/{b.cells}"] = Timed(f"upload {b.cells}x{b.cells} block", upload_run(ctx, b.generate()))
+    log(f"timing {len(timed)} frame configurations: {settings.warmup} warm-up + "
+        f"{settings.rounds} rounds x {settings.frames} frames each")
+    measure(list(timed.values()), settings.warmup, settings.rounds, settings.frames)
+    measure(list(cpu.values()), 2, settings.rounds, max(1, settings.cpu_repeats // settings.rounds))
+    return {**timed, **cpu}
+
+
+def render_images(ctx, renderer, frames: dict) -> dict:
+    """Every frame configuration's image by key, rendered after (and apart from) the timing, so that
+    reading pixels back never lands inside a timed frame."""
+    make_current(ctx)
+    return {key: renderer.render(cfg.scene, upload=cfg.upload, uber=cfg.uber, draws=cfg.draws)
+            for key, cfg in frames.items()}
+
+
+@dataclass
+class Measured:
+    """What every row is computed from: the configurations, their times and images, and the truth."""
+    frames: dict
+    timed: dict
+    images: dict
+    truth: dict
+    floor_ms: float
+
+    def errors(self, img, covered=None) -> dict:
+        """Error against the truth over the pixels both cover (a GL image covers where alpha is 255)."""
+        covered = img[..., 3] == 255 if covered is None else covered
+        return error_stats(img, covered, self.truth["image"], self.truth["covered"])
+
+    def row(self, group: str, t: Timed, name: str = None, kind: str = "frame", **extra) -> dict:
+        """One result: the time of `t` (and as a multiple of the floor), null errors unless `extra`
+        gives them (CPU-only work has no image)."""
+        r = {"group": group, "name": name or t.key, "kind": kind, "ms": t.ms, "ms_iqr": t.iqr_ms,
+             "submit_ms": t.submit_ms, "samples": len(t.samples), "ratio_to_floor": t.ms / self.floor_ms,
+             "mean_err": None, "max_err": None, "p99_err": None, "psnr": None}
+        r.update(extra)
+        return r
+
+
+def floor_row(m: Measured, image) -> dict:
+    """The floor: the frame every ratio_to_floor divides by; it draws no terrain, so its error is 0."""
+    return m.row("floor", m.timed["floor"], "clear + full-screen quad", mean_err=0.0, max_err=0.0,
+                 p99_err=0.0, psnr=PSNR_CAP,
+                 note="reference point for every ratio_to_floor; its error is defined as 0",
+                 pixels=int(image.shape[0] * image.shape[1]))
+
+
+def density_rows(m: Measured) -> list:
+    """Each shade mode at 8..64 cells per block: what more vertices buy in error and cost in time."""
+    return [m.row("density", m.timed[k], shade=cfg.shade, cells=cfg.cells, triangles=cfg.triangles,
+                  upload="static", **m.errors(m.images[k]))
+            for k, cfg in m.frames.items() if cfg.group == "density"]
+
+
+def paired_rows(m: Measured, group: str, against: str) -> list:
+    """Each frame of `group` beside the specialised static-buffer frame (`against` names it: "specialised"
+    for the uber shader, "static" for per-draw upload) that it must match pixel for pixel: the same
+    image, so the ratio of their times is the whole story."""
+    rows = []
+    for k, cfg in m.frames.items():
+        if cfg.group != group:
+            continue
+        base = density_key(cfg.shade, cfg.cells)
+        img, base_img = m.images[k], m.images[base]
+        diff = agreement(img, base_img, img[..., 3] == 255)["max_diff"]
+        common = {"shade": cfg.shade, "cells": cfg.cells}
+        rows.append(m.row(group, m.timed[k], **common, upload=cfg.upload,
+                          **{f"ratio_to_{against}": m.timed[k].ms / m.timed[base].ms, f"max_diff_vs_{against}": diff},
+                          **m.errors(img)))
+        rows.append(m.row(group, m.timed[base], f"{against} {cfg.shade} {cfg.cells}", **common, upload="static",
+                          **{f"ratio_to_{against}": 1.0, f"max_diff_vs_{against}": 0}, **m.errors(base_img)))
+    return rows
+
+
+def block_rows(m: Measured, blocks: list) -> list:
+    """The CPU work behind a per-draw upload, without drawing: generating one block, uploading its buffers."""
+    rows = []
+    for b in blocks:
+        rows.append(m.row("upload", m.timed[f"gen/{b.cells}"], kind="cpu", cells=b.cells, vertices=b.vertex_count,
+                          note="geometry.block_draw: heights, normals, gradient colours, indices "
+                               "(float64 -> float32)"))
+        rows.append(m.row("upload", m.timed[f"upload/{b.cells}"], kind="cpu", cells=b.cells,
+                          bytes=b.upload_bytes,
+                          note="ctx.buffer for vertices and 16-bit indices, ctx.finish, release"))
+    return rows
+
+
+def reference_rows(m: Measured, settings: Settings, log) -> list:
+    """app.reference's NumPy renderer on the specialised frames' scenes: how far it agrees with GL, how
+    close it is to the truth, and how many times slower it is."""
+    rows = []
+    for shade in settings.reference_shades:
+        gl_key = density_key(shade, COMPARE_CELLS)
+        log(f"reference: {shade} {COMPARE_CELLS} ({settings.reference_runs} run(s))")
+        render = partial(reference.render, m.frames[gl_key].scene)
+        t, (rimg, rcov) = time_calls(f"reference {shade} {COMPARE_CELLS}", render, settings.reference_runs)
+        gl_img, gl_ms = m.images[gl_key], m.timed[gl_key].ms
+        agree = agreement(rimg, gl_img, (gl_img[..., 3] == 255) | rcov)
+        rows.append(m.row("reference", t, shade=shade, cells=COMPARE_CELLS, ratio_to_gl=t.ms / gl_ms,
+                          gl_ms=gl_ms, max_diff_vs_gl=agree["max_diff"], within_1lsb_vs_gl=agree["within_1lsb"],
+                          **m.errors(rimg, rcov)))
+    return rows
 
 
 def convergence(results: list) -> dict:

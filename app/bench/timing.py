@@ -1,5 +1,5 @@
-"""Timing: medians of many frames, configurations interleaved round by round, glFinish inside; the
-floor frame every time is measured against; the machine's description."""
+"""Timing: medians of many frames, configurations interleaved round by round, glFinish inside; what one
+timed run of a frame configuration, a block upload and the floor frame does; the machine's description."""
 from __future__ import annotations
 
 import os
@@ -49,6 +49,52 @@ def measure(configs: list, warmup: int, rounds: int, frames: int) -> None:
                 c.samples.append(clock() - t0)
                 if t_submit is not None:
                     c.submit.append(t_submit - t0)
+
+
+def time_calls(key: str, fn: Callable, runs: int) -> tuple:
+    """(Timed, the last result) for `runs` back-to-back calls of a slow `fn` (the NumPy reference: seconds
+    a call, so no warm-up and no interleaving, which would multiply the bench's run time)."""
+    t = Timed(key, fn)
+    result = None
+    for _ in range(max(1, runs)):
+        t0 = time.perf_counter()
+        result = fn()
+        t.samples.append(time.perf_counter() - t0)
+    return t, result
+
+
+def frame_run(ctx, renderer, cfg) -> Callable[[], float]:
+    """One frame of configuration `cfg` (configs.FrameConfig) with its pre-built draws, waited for; the
+    run returns when CPU submission ended, so the report can split submit time from GPU time."""
+    def run() -> float:
+        make_current(ctx)
+        renderer.draw_frame(cfg.scene, upload=cfg.upload, uber=cfg.uber, draws=cfg.draws)
+        t = time.perf_counter()
+        finish(ctx)
+        return t
+    return run
+
+
+def cpu_run(fn: Callable) -> Callable[[], None]:
+    """A plain CPU call as a timed run: its result is dropped (a run returns only None or the end of
+    CPU submission, see Timed)."""
+    def run() -> None:
+        fn()
+    return run
+
+
+def upload_run(ctx, draw) -> Callable[[], None]:
+    """Create, fill and release one draw's vertex and 16-bit index buffers: the per-draw cost of
+    DrawIndexedPrimitiveUP-style upload without any drawing."""
+    vbytes, ibytes = draw.vertices.tobytes(), draw.indices.astype("<u2").tobytes()
+
+    def run() -> None:
+        make_current(ctx)
+        vbo, ibo = ctx.buffer(vbytes), ctx.buffer(ibytes)
+        ctx.finish()
+        vbo.release()
+        ibo.release()
+    return run
 
 
 FLOOR_VS = """#version 330 core
