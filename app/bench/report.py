@@ -48,10 +48,9 @@ def markdown(report: dict) -> str:
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in report["results"]:
         xf = format(r["ratio_to_floor"], ".1f" if r["ratio_to_floor"] >= 1 else ".2f")
-        lines.append(f"| {r['group']} | {r['name']} | {r['ms']:.3f} | {xf} | "
-                     f"{_fmt(r.get('submit_ms'), '.3f')} | "
-                     f"{_fmt(r['mean_err'], '.3f')} | {_fmt(r.get('p99_err'), '.0f')} | {_fmt(r['max_err'], '.0f')} | {_fmt(r['psnr'], '.1f')} | "
-                     f"{_note(r)} |")
+        lines.append(f"| {r['group']} | {r['name']} | {r['ms']:.3f} | {xf} | {_fmt(r.get('submit_ms'), '.3f')} | "
+                     f"{_fmt(r['mean_err'], '.3f')} | {_fmt(r.get('p99_err'), '.0f')} | "
+                     f"{_fmt(r['max_err'], '.0f')} | {_fmt(r['psnr'], '.1f')} | {_note(r)} |")
     conv = report.get("convergence") or {}
     if conv:
         lines += ["", "Mean error shrinks by these factors per doubling of cells per block (8->16, 16->32, "
@@ -65,149 +64,124 @@ def markdown(report: dict) -> str:
     return "\n".join(lines)
 
 
-SHADE_COLORS = {"flat": (214, 110, 30), "gouraud": (40, 100, 200), "perpixel": (40, 150, 70),
-                "perpixel+normalize": (150, 60, 170)}
+SHADE_COLORS = {"flat": "#d66e1e", "gouraud": "#2864c8", "perpixel": "#289646", "perpixel+normalize": "#963caa"}
+OTHER_COLOR = "#5a5a5a"
+FLOOR_COLOR = "#960000"
+# Marker and label placement per group, as small offsets from the point (no layout search). Uber and
+# per-draw upload frames render their density frame's image, so they sit level with it and usually a
+# little slower: density labels go left, uber labels above, upload labels below. The reference points
+# are the slowest of all, so theirs go right (the x axis leaves room for them, LABEL_ROOM). Perpixel's
+# line is the slowest of the density lines: its labels go right too, clear of the others.
+GROUP_STYLE = {
+    "density": {"marker": "o", "filled": True, "offset": (-6, 0), "ha": "right", "va": "center"},
+    "variants": {"marker": "s", "filled": False, "offset": (0, 6), "ha": "center", "va": "bottom"},
+    "upload": {"marker": "^", "filled": False, "offset": (0, -6), "ha": "center", "va": "top"},
+    "reference": {"marker": "D", "filled": False, "offset": (6, 0), "ha": "left", "va": "center"},
+}
+RIGHT_LABELS = {"offset": (6, 0), "ha": "left"}
+LABEL_ROOM = 3.0                  # the x axis reaches at least this factor past the slowest point
+LABEL_RIGHT_SHADES = ("perpixel",)
+# A faint white box under each label (above the lines, below the markers) keeps text readable where a
+# line or another label passes behind it.
+LABEL_BOX = {"boxstyle": "square,pad=0.1", "facecolor": "white", "edgecolor": "none", "alpha": 0.75}
+LEGEND = {"variants": "uber shader (32 cells)", "upload": "per-draw upload (up)",
+          "reference": "NumPy reference (32 cells)"}
 
 
-def _log_ticks(lo: float, hi: float) -> list:
-    """1-2-5 ticks covering [lo, hi] (both powers of ten)."""
-    out, dec = [], lo
-    while dec <= hi * 1.0001:
-        out += [dec * m for m in (1, 2, 5) if dec * m <= hi * 1.0001]
-        dec *= 10
-    return out
-
-
-def plot(report: dict, width: int = 1100, height: int = 720) -> np.ndarray:
-    """Frame time against mean error, both log scale: one labelled point per frame configuration.
-
-    Returns an (H, W, 4) uint8 RGBA image (drawn with Pillow's ImageDraw)."""
-    from PIL import Image, ImageDraw, ImageFont
-
-    def font(sz):
-        try:
-            return ImageFont.load_default(size=sz)
-        except TypeError:       # Pillow without FreeType: the fixed bitmap font
-            return ImageFont.load_default()
-    f_small, f_mid, f_big = font(11), font(13), font(16)
-    im = Image.new("RGBA", (width, height), (255, 255, 255, 255))
-    dr = ImageDraw.Draw(im)
-    left, right, top, bottom = 80, width - 30, 60, height - 70
+def plotted(report: dict) -> list:
+    """The rows drawn as points: every frame configuration with an error, once each (the "specialised"
+    and "static" rows of the variant and upload groups repeat a density measurement)."""
     seen, pts = set(), []
     for r in report["results"]:
         if r["kind"] != "frame" or r["group"] == "floor" or not r.get("mean_err"):
             continue
         if r["name"].startswith(("specialised", "static")) or r["name"] in seen:
-            continue      # the same measurement as a density point
+            continue
         seen.add(r["name"])
         pts.append(r)
-    floor_ms = report["floor_ms"]
-    xs = [r["ms"] for r in pts] + [floor_ms]
-    ys = [r["mean_err"] for r in pts] or [1.0]
-    x_lo, x_hi = (10.0 ** math.floor(math.log10(min(xs) * 0.9)), 10.0 ** math.ceil(math.log10(max(xs) * 1.1)))
-    y_lo, y_hi = (10.0 ** math.floor(math.log10(min(ys) * 0.9)), 10.0 ** math.ceil(math.log10(max(ys) * 1.1)))
+    return pts
 
-    def X(v):
-        return left + math.log10(v / x_lo) / math.log10(x_hi / x_lo) * (right - left)
 
-    def Y(v):
-        return bottom - math.log10(v / y_lo) / math.log10(y_hi / y_lo) * (bottom - top)
+def _decades(values) -> tuple:
+    """The powers of ten just around `values`, so the log axes start and end on a labelled decade."""
+    return 10.0 ** math.floor(math.log10(min(values) * 0.9)), 10.0 ** math.ceil(math.log10(max(values) * 1.1))
 
-    grey, dark = (225, 225, 225), (60, 60, 60)
-    for v in _log_ticks(x_lo, x_hi):
-        x = X(v)
-        major = abs(math.log10(v) - round(math.log10(v))) < 1e-9
-        dr.line([(x, top), (x, bottom)], fill=(195, 195, 195) if major else grey)
-        label = f"{v:g}"
-        dr.text((x - dr.textlength(label, font=f_small) / 2, bottom + 6), label, fill=dark, font=f_small)
-    for v in _log_ticks(y_lo, y_hi):
-        y = Y(v)
-        major = abs(math.log10(v) - round(math.log10(v))) < 1e-9
-        dr.line([(left, y), (right, y)], fill=(195, 195, 195) if major else grey)
-        label = f"{v:g}"
-        dr.text((left - 8 - dr.textlength(label, font=f_small), y - 6), label, fill=dark, font=f_small)
-    dr.rectangle([left, top, right, bottom], outline=(80, 80, 80))
-    xl = "median frame time, ms (log scale; glFinish inside the timing)"
-    dr.text(((left + right) / 2 - dr.textlength(xl, font=f_mid) / 2, bottom + 26), xl, fill=(0, 0, 0), font=f_mid)
-    ytext = "mean error, 8-bit levels (log scale; vs float64 per-pixel truth)"
-    yl = Image.new("RGBA", (int(dr.textlength(ytext, font=f_mid)) + 4, 18), (255, 255, 255, 0))
-    ImageDraw.Draw(yl).text((0, 0), ytext, fill=(0, 0, 0), font=f_mid)
-    yl = yl.rotate(90, expand=True)
-    im.alpha_composite(yl, (14, max(0, int((top + bottom) / 2 - yl.size[1] / 2))))
-    title = f"Speed against error: {report['size'][0]}x{report['size'][1]}, {report.get('gl_renderer', '')}"
-    dr.text((left, 14), title, fill=(0, 0, 0), font=f_big)
-    sub = (f"{report['machine']['cpu']}, {report['machine']['nproc']} CPUs; floor (clear + full-screen quad) "
-           f"{floor_ms:.3f} ms; {report['frames']['timed']} timed frames per point (median)")
-    dr.text((left, 36), sub, fill=(90, 90, 90), font=f_small)
 
-    fx = X(floor_ms)
-    for y in range(top, bottom, 8):
-        dr.line([(fx, y), (fx, min(y + 4, bottom))], fill=(150, 0, 0))
-    flabel = f"floor {floor_ms:.2f} ms"
-    dr.text((fx + 4, bottom - 16), flabel, fill=(150, 0, 0), font=f_small)
-    boxes = [(fx, bottom - 16, fx + 4 + dr.textlength(flabel, font=f_small), bottom - 4)]
+def plot(report: dict, width: int = 1100, height: int = 720):
+    """Frame time against mean error, both log scale: one labelled point per frame configuration, a line
+    per shade mode through its densities, and the floor as a dashed vertical line.
 
-    # legend (top right), kept clear of labels
-    lx, ly = right - 250, top + 10
-    legend_h = 16 * len(SHADES) + 64
-    dr.rectangle([lx - 8, ly - 6, right - 8, ly + legend_h], fill=(255, 255, 255), outline=(180, 180, 180))
-    boxes.append((lx - 8, ly - 6, right - 8, ly + legend_h))
-    for i, shade in enumerate(SHADES):
-        yy = ly + i * 16
-        dr.ellipse([lx, yy + 1, lx + 8, yy + 9], fill=SHADE_COLORS[shade])
-        dr.text((lx + 14, yy - 1), f"{shade}: 8-64 cells per block", fill=(0, 0, 0), font=f_small)
-    yy = ly + 16 * len(SHADES) + 2
-    dr.rectangle([lx, yy, lx + 9, yy + 9], outline=(90, 90, 90), width=2)
-    dr.text((lx + 14, yy - 1), "uber shader (32 cells)", fill=(0, 0, 0), font=f_small)
-    yy += 16
-    dr.polygon([(lx + 4, yy), (lx, yy + 9), (lx + 9, yy + 9)], outline=(90, 90, 90))
-    dr.text((lx + 14, yy - 1), "per-draw upload (up)", fill=(0, 0, 0), font=f_small)
-    yy += 16
-    dr.polygon([(lx + 4, yy - 1), (lx + 9, yy + 4), (lx + 4, yy + 9), (lx - 1, yy + 4)], outline=(90, 90, 90))
-    dr.text((lx + 14, yy - 1), "NumPy reference (32 cells)", fill=(0, 0, 0), font=f_small)
+    Returns a matplotlib Figure on the Agg canvas (not pyplot's: nothing global to close, no display)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
+    dpi = 100
+    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    fig.subplots_adjust(left=0.075, right=0.975, top=0.9, bottom=0.1)
+    pts, floor_ms = plotted(report), report["floor_ms"]
+
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    times = [r["ms"] for r in pts] + [floor_ms]
+    ax.set_xlim(*_decades(times + [max(times) * LABEL_ROOM]))
+    ax.set_ylim(*_decades([r["mean_err"] for r in pts] or [1.0]))
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(NullFormatter())
+    ax.grid(True, which="major", color="0.88")
+    ax.set_axisbelow(True)
+    ax.set_xlabel("median frame time, ms (log scale; glFinish inside the timing)")
+    ax.set_ylabel("mean error, 8-bit levels (log scale; vs float64 per-pixel truth)")
+    fig.suptitle(f"Speed against error: {report['size'][0]}x{report['size'][1]}, {report.get('gl_renderer', '')}",
+                 x=0.075, y=0.965, ha="left", fontsize=13)
+    ax.set_title(f"{report['machine']['cpu']}, {report['machine']['nproc']} CPUs; floor (clear + full-screen quad) "
+                 f"{floor_ms:.3f} ms; {report['frames']['timed']} timed frames per point (median)",
+                 loc="left", fontsize=9, color="0.35")
+
+    ax.axvline(floor_ms, linestyle="--", linewidth=1, color=FLOOR_COLOR, gid="floor")
+    ax.annotate(f"floor {floor_ms:.2f} ms", (floor_ms, 0), xycoords=("data", "axes fraction"), xytext=(4, 4),
+                textcoords="offset points", fontsize=8, color=FLOOR_COLOR)
+
+    handles = []
     for shade in SHADES:
         line = sorted((r for r in pts if r["group"] == "density" and r.get("shade") == shade),
                       key=lambda r: r["cells"])
-        if len(line) > 1:
-            dr.line([(X(r["ms"]), Y(r["mean_err"])) for r in line], fill=SHADE_COLORS[shade], width=2)
+        if line:
+            handles += ax.plot([r["ms"] for r in line], [r["mean_err"] for r in line], color=SHADE_COLORS[shade],
+                               linewidth=1.5, zorder=2, label=f"{shade}: 8-64 cells per block")
+    for group, label in LEGEND.items():
+        st = GROUP_STYLE[group]
+        handles.append(Line2D([], [], linestyle="none", marker=st["marker"], markerfacecolor="none",
+                              markeredgecolor=OTHER_COLOR, label=label))
     for r in pts:
-        x, y = X(r["ms"]), Y(r["mean_err"])
-        col = SHADE_COLORS.get(r.get("shade"), (90, 90, 90))
-        g = r["group"]
-        if g == "density":
-            dr.ellipse([x - 4, y - 4, x + 4, y + 4], fill=col)
-        elif g == "variants":
-            dr.rectangle([x - 5, y - 5, x + 5, y + 5], outline=col, width=2)
-        elif g == "upload":
-            dr.polygon([(x, y - 6), (x - 5, y + 4), (x + 5, y + 4)], outline=col)
-        else:
-            dr.polygon([(x, y - 6), (x + 6, y), (x, y + 6), (x - 6, y)], outline=col, fill=(235, 235, 235))
-        boxes.append((x - 5, y - 5, x + 5, y + 5))
+        st = GROUP_STYLE.get(r["group"], GROUP_STYLE["reference"])
+        color = SHADE_COLORS.get(r.get("shade"), OTHER_COLOR)
+        ax.plot([r["ms"]], [r["mean_err"]], linestyle="none", marker=st["marker"], markersize=6, zorder=3,
+                color=color, markerfacecolor=color if st["filled"] else "white", markeredgewidth=1.5,
+                gid=r["name"])
+        if r["group"] == "density" and r.get("shade") in LABEL_RIGHT_SHADES:
+            st = {**st, **RIGHT_LABELS}
+        ax.annotate(r["name"], (r["ms"], r["mean_err"]), xytext=st["offset"], textcoords="offset points",
+                    ha=st["ha"], va=st["va"], fontsize=8, color="0.12", zorder=2.5, bbox=LABEL_BOX)
+    ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=1)
+    return fig
 
-    def overlap(b):
-        inside = b[0] >= left + 1 and b[2] <= right - 1 and b[1] >= top + 1 and b[3] <= bottom - 1
-        area = sum(max(0.0, min(b[2], o[2]) - max(b[0], o[0])) * max(0.0, min(b[3], o[3]) - max(b[1], o[1]))
-                   for o in boxes)
-        return area + (0.0 if inside else 1e9)
 
-    for r in pts:
-        x, y = X(r["ms"]), Y(r["mean_err"])
-        label = r["name"]
-        w, h = dr.textlength(label, font=f_small), 12
-        spots = [(7, -6), (7, -18), (7, 5), (-7 - w, -6), (-w / 2, -20), (-w / 2, 8), (-7 - w, -18),
-                 (-7 - w, 5), (7, -30), (7, 17), (-7 - w, -30), (-7 - w, 17), (-w / 2, -32), (-w / 2, 20)]
-        cands = [(x + dx, y + dy, x + dx + w, y + dy + h) for dx, dy in spots]
-        b = min(cands, key=overlap)      # the first spot without overlap, else the least crowded one
-        boxes.append(b)
-        dr.text((b[0], b[1]), label, fill=(30, 30, 30), font=f_small)
-    return np.asarray(im, dtype=np.uint8)
+def figure_rgba(fig) -> np.ndarray:
+    """Draw `fig` on its Agg canvas and return the pixels as (H, W, 4) uint8 RGBA, top row first."""
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba(), dtype=np.uint8).copy()
 
 
 def write_outputs(report: dict, out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"png": out_dir / "bench.png", "md": out_dir / "bench.md", "json": out_dir / "bench.json"}
-    write_png(paths["png"], plot(report))
+    write_png(paths["png"], figure_rgba(plot(report)))
     write_text(paths["md"], markdown(report))
     report = {**report, "files": {k: str(v) for k, v in paths.items()}}
     write_text(paths["json"], json.dumps(report, indent=2, allow_nan=False) + "\n")

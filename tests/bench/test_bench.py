@@ -81,7 +81,7 @@ def test_every_configuration_has_time_and_error(report):
 
 
 def test_density_grid_complete(report):
-    for shade in ("flat", "gouraud", "perpixel"):
+    for shade in ("flat", "gouraud", "perpixel", "perpixel+normalize"):
         cells = sorted(r["cells"] for r in _results(report, "density", shade=shade))
         assert cells == [8, 16, 32, 64], shade
 
@@ -130,9 +130,9 @@ def test_files_written_and_parse(bench_run, report):
     with Image.open(png) as im:
         im.verify()
     with Image.open(png) as im:
-        assert im.format == "PNG" and im.size[0] >= 400 and im.size[1] >= 300
-        px = np.asarray(im.convert("RGB"))
-    assert len(np.unique(px.reshape(-1, 3), axis=0)) > 10     # something was drawn
+        # the figure is 11 x 7.2 inches at 100 dpi: any cropping (bbox "tight") or dpi mix-up changes it
+        assert (im.format, im.mode, im.size) == ("PNG", "RGBA", (1100, 720))
+        im.load()
     saved = json.loads(js.read_text())
     assert [r["name"] for r in saved["results"]] == [r["name"] for r in report["results"]]
     text = md.read_text()
@@ -140,6 +140,99 @@ def test_files_written_and_parse(bench_run, report):
     rows = [line for line in text.splitlines() if line.startswith("| ") and "---" not in line]
     assert len(rows) == len(report["results"]) + 1
     assert not list(out.glob(".*.tmp")), "temporary files left behind"
+
+
+# --- the plot, read back from matplotlib's figure -------------------------------------------------------
+
+SHADES = ("flat", "gouraud", "perpixel", "perpixel+normalize")
+# One point per frame configuration; the "specialised"/"static" rows repeat a density measurement.
+PLOTTED = ({f"{shade} {cells}" for shade in SHADES for cells in (8, 16, 32, 64)}
+           | {f"uber {shade} 32" for shade in ("flat", "gouraud", "perpixel")}
+           | {"up gouraud 32", "up gouraud 64"}
+           | {f"reference {shade} 32" for shade in ("flat", "gouraud", "perpixel")})
+
+
+@pytest.fixture(scope="module")
+def figure(report):
+    from app.bench.report import plot
+    return plot(report)
+
+
+def _row(report, name):
+    (r,) = [r for r in report["results"] if r["name"] == name]
+    return r
+
+
+def test_plot_is_log_log_and_holds_every_point_and_the_floor(figure, report):
+    (ax,) = figure.axes
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for name in PLOTTED:
+        r = _row(report, name)
+        assert x0 < r["ms"] < x1 and y0 < r["mean_err"] < y1, name
+    assert x0 < report["floor_ms"] < x1
+    # the floor stays in view however far below every frame it lies (a faster machine, a busier one)
+    from app.bench.report import plot
+    far = {**report, "floor_ms": min(_row(report, n)["ms"] for n in PLOTTED) / 30}
+    x0, x1 = plot(far).axes[0].get_xlim()
+    assert x0 < far["floor_ms"] < x1
+
+
+def test_every_frame_configuration_has_one_labelled_point(figure, report):
+    (ax,) = figure.axes
+    labels = {}
+    for t in ax.texts:
+        labels.setdefault(t.get_text(), []).append(t)
+    for name in PLOTTED:
+        assert len(labels.get(name, [])) == 1, name
+        r = _row(report, name)
+        assert labels[name][0].xy == pytest.approx((r["ms"], r["mean_err"])), name   # at its own point
+        markers = [ln for ln in ax.get_lines() if ln.get_gid() == name]
+        assert len(markers) == 1, name
+        assert (markers[0].get_xdata()[0], markers[0].get_ydata()[0]) == pytest.approx((r["ms"], r["mean_err"]))
+    point_labels = {t.get_text() for t in ax.texts if not t.get_text().startswith("floor")}
+    assert point_labels == PLOTTED
+
+
+def test_density_lines_join_each_shade_in_cell_order(figure, report):
+    (ax,) = figure.axes
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    for shade in SHADES:
+        line = lines[f"{shade}: 8-64 cells per block"]
+        rows = [_row(report, f"{shade} {cells}") for cells in (8, 16, 32, 64)]
+        assert list(line.get_xdata()) == pytest.approx([r["ms"] for r in rows]), shade
+        assert list(line.get_ydata()) == pytest.approx([r["mean_err"] for r in rows]), shade
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == [f"{shade}: 8-64 cells per block" for shade in SHADES] + [
+        "uber shader (32 cells)", "per-draw upload (up)", "NumPy reference (32 cells)"]
+
+
+def test_floor_is_a_dashed_vertical_line_at_floor_ms(figure, report):
+    (ax,) = figure.axes
+    floor = [ln for ln in ax.get_lines() if ln.get_gid() == "floor"]
+    assert len(floor) == 1
+    (line,) = floor
+    assert line.get_linestyle() == "--"
+    assert list(line.get_xdata()) == pytest.approx([report["floor_ms"]] * 2)
+    assert list(line.get_ydata()) == [0, 1]            # axes fraction: bottom to top
+    assert f"floor {report['floor_ms']:.2f} ms" in {t.get_text() for t in ax.texts}
+
+
+def test_plot_title_names_size_renderer_cpu_and_frames(figure, report):
+    (ax,) = figure.axes
+    title = figure.get_suptitle()
+    assert "320x240" in title and report["gl_renderer"] in title
+    sub = ax.get_title(loc="left")
+    assert report["machine"]["cpu"] in sub and f"{report['frames']['timed']} timed frames" in sub
+
+
+def test_writing_the_plot_leaves_no_figure_open(report, tmp_path):
+    import matplotlib.pyplot as plt
+    from app.bench.report import write_outputs
+    before = plt.get_fignums()
+    for i in range(2):
+        write_outputs(report, tmp_path / str(i))
+    assert plt.get_fignums() == before
 
 
 # --- the ground truth itself (NumPy only, no GL) ------------------------------------------------------
@@ -193,3 +286,12 @@ def test_identical_images_give_the_capped_psnr():
     other[0, 0, 0] = 10
     e = error_stats(other, cov, img, cov)
     assert e["max_err"] == 10 and 0 < e["psnr"] < PSNR_CAP
+
+
+def test_block_work_counts_what_is_uploaded():
+    """The upload rows' `vertices` and `bytes`: 28-byte XYZ|NORMAL|DIFFUSE vertices, 16-bit indices."""
+    from app.bench.configs import base_scene, block_work
+    for b in block_work(base_scene(64, 48)):
+        draw = b.generate()
+        assert b.vertex_count == len(draw.vertices) == (b.cells + 1) ** 2
+        assert b.upload_bytes == len(draw.vertices.tobytes()) + 2 * len(draw.indices)
