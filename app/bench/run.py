@@ -27,7 +27,7 @@ generation). Density, variant and reference-comparison frames use static buffers
 pre-built draws, so their times are the frame alone.
 
 The run, step by step (run_bench): build the configurations (configs.frame_configs, block_work), the
-ground truth, time everything (time_everything), render every frame configuration once untimed
+ground truth (truth_of), time everything (time_everything), render every frame configuration once untimed
 (render_images), turn times and images into rows group by group (floor_row, density_rows, paired_rows
 for variants and upload, block_rows, reference_rows), then add the summary (convergence).
 """
