@@ -69,6 +69,7 @@ def cmd_shots(args) -> int:
     from ..files import write_png
     from ..gl.renderer import Renderer
     from ..scene import SceneError, frame_draws, load_scene
+    from . import gallery
 
     out_dir = Path(args.output)
     make_output_dir(out_dir)
@@ -83,30 +84,42 @@ def cmd_shots(args) -> int:
                              f"({output_name(path, out_dir)}); render them into separate folders")
     ctx = open_context(args)
     renderer = Renderer(ctx)
-    failed = 0
+    shots = []
     for i, path in enumerate(files, 1):
         tag = f"[{i}/{len(files)}]"
+        target = output_name(path, out_dir)
+        rel = target.relative_to(out_dir)
+        name = rel.with_suffix("").as_posix()
         try:
             scene = sized(load_scene(path), args)
             draws = frame_draws(scene)
             warn(scene, args, draws)
-            target = output_name(path, out_dir)
             target.parent.mkdir(parents=True, exist_ok=True)
             t0 = time.perf_counter()
             img = renderer.render(scene, upload=args.upload, draws=draws)
             ms = (time.perf_counter() - t0) * 1e3
             write_png(target, img)
+            shots.append(gallery.rendered(name, path, rel, scene, draws,
+                                          [renderer.variant_key(scene, d) for d in draws]))
             print(f"{tag} {path} -> {target} ({ms:.1f} ms)", flush=True)
+            continue
         except SceneError as e:
-            failed += 1
-            print(f"{tag} error: {e}", file=sys.stderr, flush=True)
+            error = str(e)
         except OSError as e:
-            failed += 1
-            print(f"{tag} error: {path}: cannot write output {target} ({e.strerror})", file=sys.stderr,
-                  flush=True)
+            error = f"{path}: cannot write output {target} ({e.strerror})"
         except Exception as e:  # one broken scene must not stop the batch or print a traceback
-            failed += 1
             first = (str(e).strip().splitlines() or [""])[0]
-            print(f"{tag} error: {path}: {type(e).__name__}: {first}", file=sys.stderr, flush=True)
-    print(f"{len(files) - failed} of {len(files)} scenes rendered to {out_dir}")
+            error = f"{path}: {type(e).__name__}: {first}"
+        shots.append(gallery.failed(name, path, error))
+        print(f"{tag} error: {error}", file=sys.stderr, flush=True)
+    failed = sum(1 for s in shots if s.error)
+    info = ctx.info
+    note = (f"{info.get('GL_RENDERER', '?')}, OpenGL {info.get('GL_VERSION', '?')}; "
+            f"upload {args.upload}")
+    index = out_dir / "index.html"
+    try:
+        gallery.write_gallery(out_dir, shots, note=note)
+    except OSError as e:
+        raise UsageError(f"{index}: cannot write the gallery ({e.strerror})") from None
+    print(f"{len(files) - failed} of {len(files)} scenes rendered to {out_dir}; gallery: {index}")
     return 1 if failed else 0
