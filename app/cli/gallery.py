@@ -88,8 +88,7 @@ def gallery_html(shots, title: str = "shots", note: str = "") -> str:
     head = f"{len(ok)} of {len(shots)} scenes rendered" + (f", {len(bad)} failed" if bad else "")
     failures = ""
     if bad:
-        items = "".join(f"<li><b>{e(s.name)}</b> <span class=\"small\">({e(s.scene)})</span>: {e(s.error)}</li>"
-                        for s in bad)
+        items = "".join(f"<li><b>{e(s.name)}</b>: {e(s.error)}</li>" for s in bad)   # the error names the file
         failures = f'<div class="failed"><h2>failed</h2><ul>{items}</ul></div>'
     return (f"<!doctype html><html><head><meta charset=utf-8><title>{e(title)}: {e(head)}</title>"
             f"<style>{_CSS}</style></head><body><h1>{e(head)}</h1>"

@@ -185,6 +185,6 @@ def test_a_batch_where_everything_fails_lists_every_scene(tmp_path):
     tree = Tree((out / "index.html").read_text(encoding="utf-8")).root
     assert not list(tree.find_all("figure")) and not list(tree.find_all("img"))
     items = [li.text() for li in tree.find_all("li")]
-    assert [t.split(" ", 1)[0] for t in items] == ["one", "two"]
+    assert [t.split(": ", 1)[0] for t in items] == ["one", "two"]
     assert all("width" in t for t in items)
     assert "0 of 2 scenes rendered, 2 failed" in next(tree.find_all("h1")).text()

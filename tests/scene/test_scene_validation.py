@@ -691,7 +691,7 @@ def test_cli_shots_one_bad_scene_among_good_ones(tmp_path, capsys):
     err_lines = cap.err.splitlines()
     assert len(err_lines) == 1 and "Traceback" not in cap.err, cap.err
     assert f"{bad}: [light[0]] attenuation1: must be >= 0" in err_lines[0]
-    assert sorted(p.name for p in out.iterdir()) == ["a.png", "c.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["a.png", "c.png", "index.html"]   # index.html: the gallery
     assert "2 of 3 scenes rendered" in cap.out
     from app.files import read_png
     assert tuple(read_png(out / "c.png")[0, 0]) == (0x20, 0x30, 0x40, 0xFF)
