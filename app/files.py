@@ -39,6 +39,26 @@ def write_png(path, rgba: np.ndarray) -> Path:
     return _atomic(path, lambda f: Image.fromarray(rgba, mode).save(f, format="PNG"))
 
 
+# The image formats write_image knows, by file suffix (lower case): suffix -> Pillow format.
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG"}
+
+
+def write_image(path, rgba: np.ndarray) -> Path:
+    """Write an (H, W, 4) uint8 RGBA array in the format the suffix names (IMAGE_FORMATS), atomically.
+    PNG keeps every byte (write_png); JPEG (lossy, Pillow's default quality) has no alpha and gets the
+    RGB channels."""
+    fmt = IMAGE_FORMATS.get(Path(path).suffix.lower())
+    if fmt is None:
+        raise ValueError(f"{path}: cannot write this image format; use {', '.join(IMAGE_FORMATS)}")
+    if fmt == "PNG":
+        return write_png(path, rgba)
+    rgba = np.asarray(rgba, dtype=np.uint8)
+    if rgba.ndim != 3 or rgba.shape[2] not in (3, 4):
+        raise ValueError(f"expected an (H, W, 4) image, got shape {rgba.shape}")
+    rgb = np.ascontiguousarray(rgba[:, :, :3])
+    return _atomic(path, lambda f: Image.fromarray(rgb, "RGB").save(f, format=fmt))
+
+
 def write_text(path, text: str) -> Path:
     """Write UTF-8 text (Markdown, JSON, HTML) atomically."""
     return _atomic(path, lambda f: f.write(text.encode("utf-8")))

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import argparse
 
-from ..lab.state import DEFAULT_SCENE, key_help
-from .common import check_output_dir, check_output_file, int_arg, positive_int, warn
+from ..files import IMAGE_FORMATS
+from ..lab.keys import key_help
+from ..lab.state import DEFAULT_SCENE
+from .common import UsageError, check_output_dir, check_output_file, int_arg, positive_int, warn
 
 
 def register(subparsers) -> None:
@@ -21,10 +23,13 @@ def register(subparsers) -> None:
     p.add_argument("--height", type=positive_int, help="window height (default: [target] height, 480)")
     p.add_argument("--frames", type=int_arg(1), help="render this many frames, then exit (tests, CI)")
     p.add_argument("--screenshot", metavar="PATH",
-                   help="save the last frame to PATH as a PNG on exit, exactly as `render` writes it")
+                   help="save the last frame to PATH on exit: .png exactly as `render` writes it, "
+                        ".jpg/.jpeg as RGB JPEG")
     p.add_argument("--shot-dir", default=".", help="folder for P/F12 screenshots (default: current)")
     p.add_argument("--hidden", action="store_true", help="do not show the window (a display is still needed)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no key list, diagnostics or change log")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no warnings, start-up key list, window/fps lines or change log; what you ask for "
+                        "(H, I, screenshot paths) and errors still print")
     p.set_defaults(func=cmd_lab)
 
 
@@ -34,13 +39,24 @@ def cmd_lab(args) -> int:
     from ..lab.window import run
     from ..scene import load_scene
 
-    scene = load_scene(args.scene)
     shot = Path(args.screenshot) if args.screenshot else None
+    if shot is not None and shot.suffix.lower() not in IMAGE_FORMATS:
+        raise UsageError(f"--screenshot {shot}: cannot write a {shot.suffix or 'suffix-less'} image; "
+                         f"the name must end in {', '.join(IMAGE_FORMATS)}")
+    scene = load_scene(args.scene)
     if shot is not None:
         check_output_file(shot)
     shot_dir = Path(args.shot_dir)
     check_output_dir(shot_dir)
     warn(scene, args)
-    say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, flush=True))
     return run(scene, args.scene, args.width or scene.target.width, args.height or scene.target.height,
-               frames=args.frames, shot=shot, shot_dir=shot_dir, hidden=args.hidden, say=say)
+               frames=args.frames, shot=shot, shot_dir=shot_dir, hidden=args.hidden, say=_say,
+               news=_quiet if args.quiet else _say)
+
+
+def _say(line: str) -> None:
+    print(line, flush=True)
+
+
+def _quiet(line: str) -> None:
+    """-q: the change log and diagnostics go nowhere."""

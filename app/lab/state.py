@@ -5,12 +5,11 @@ mode, lighting, each of the 8 light slots, specular, local viewer, normalize nor
 size of the blocks (8/16/32/64 cells) and the dynamic terrain (32x32 blocks created one key press at a
 time). The camera orbits (mouse drag), zooms (wheel) and flies (WASD/arrows).
 
-Everything the keys change lives in LabState, a plain object with no GL and no window: its on_key /
-on_mouse_button / on_cursor / on_scroll methods take glfw's constants, and scene() turns the state into
-a Scene (dataclasses.replace on the loaded one) each frame, so key handling is tested without a window.
-LabView is the GL side: it draws the frame into an offscreen framebuffer of the window's framebuffer
-size, shows that image flipped onto the window (the renderer's vertex shader puts D3D's top row in GL
-memory row 0) and reads screenshots from the same offscreen image, so a screenshot equals `render`.
+Everything the keys change lives in LabState, a plain object with no GL and no window: it takes key
+names, drags and wheel steps in its own words (keys.py holds the table of what each does), and scene()
+turns the state into a Scene (dataclasses.replace on the loaded one) each frame, so key handling is
+tested without a window. LabView (view.py) is the GL side, window.py the glfw loop that translates
+glfw's codes into key names.
 """
 from __future__ import annotations
 
@@ -18,71 +17,45 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
+
 from .. import d3d
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, Scene
-from .camera import FAST, FLY_SPEED, ORBIT_RADIANS_PER_PIXEL, CameraRig
+from .camera import (FAST, FLY_SPEED, GROUND_MARGIN, ORBIT_RADIANS_PER_PIXEL, CameraRig, far_plane,
+                     ground_clearance, scene_corners)
+from .keys import ACTIONS, action, base_key
 
 DEFAULT_SCENE = SCENE_DIR / "lab" / "terrain_gouraud.toml"
 SHADE_CYCLE = ("flat", "gouraud", "perpixel")
 GRID_SIZES = (8, 16, 32, 64)
 MAX_TERRAIN_BLOCKS = 64          # 8x8 blocks; the spiral keeps going past the lecture's 2x2
-
-# Key list: (keys, what they do). --help, the start-up print and H all show this one list.
-KEY_HELP = (
-    ("left drag", "orbit the camera around its target"),
-    ("right drag", "pan: move the camera and its target sideways"),
-    ("wheel", "zoom: move the eye toward / away from the target"),
-    ("W A S D, arrows", "fly forward / left / back / right (hold Shift: 4x faster)"),
-    ("Q E, PgDn PgUp", "fly down / up"),
-    ("R", "reset the camera to the scene's (Shift+R: reset everything)"),
-    ("M", "shade mode: flat -> gouraud -> perpixel (Shift+M: backwards)  D3DRS_SHADEMODE"),
-    ("L", "lighting on/off  D3DRS_LIGHTING"),
-    ("1 .. 8", "light slot 0 .. 7 on/off  LightEnable (an unset slot gets D3D9's default light)"),
-    ("C", "specular on/off  D3DRS_SPECULARENABLE"),
-    ("V", "local viewer on/off  D3DRS_LOCALVIEWER"),
-    ("N", "normalize normals on/off  D3DRS_NORMALIZENORMALS"),
-    ("F", "wireframe on/off  D3DRS_FILLMODE"),
-    ("G", "grid size 8 -> 16 -> 32 -> 64 cells per block, footprint kept (Shift+G: backwards)"),
-    ("F5 F6 F7 F8", "grid size 8 / 16 / 32 / 64;  0: as in the scene file"),
-    ("B", "add the next terrain block (from the first block, static buffers; 2x2 first)"),
-    ("Shift+B, Backspace", "back to the scene's own blocks"),
-    ("P, F12", "screenshot to PNG (the offscreen image, as `render` writes it)"),
-    ("H", "print this key list again"),
-    ("Esc", "quit"),
-)
-
-
-def key_help() -> str:
-    width = max(len(k) for k, _ in KEY_HELP)
-    return "keys:\n" + "\n".join(f"  {k:<{width}}  {what}" for k, what in KEY_HELP)
+REQUESTS = ("screenshot", "state", "help", "quit")   # what a key can ask of the window
 
 
 class LabState:
     """What the user has changed, on top of the loaded scene; scene() gives the frame to draw.
 
-    on_key & co. return a one-line description of what they changed (or None); the window prints it.
+    on_key returns a one-line description of what it changed (or None): the change log the window
+    prints. What a key asks of the window (a screenshot, the key list, the state line, quitting) waits
+    in `requests` until the window has done it.
     """
 
     def __init__(self, scene: Scene, shot_dir=".", shot_stem: Optional[str] = None):
-        import glfw
-        self._glfw = glfw
         self.base = scene
         self.shot_dir = Path(shot_dir)
         self.shot_stem = shot_stem or f"lab-{Path(scene.path).stem}"
         self.blocks = [it for it in scene.items if isinstance(it, Block)]
-        self.held: set = set()
-        self.drag = None                # (button, x, y) while a mouse button is down
-        self.cursor = None
-        self.want_screenshot = False
-        self.want_help = False
-        self.want_quit = False
+        self.far = far_plane(scene.projection)      # the projection's far is the scene's, never changed
+        self.held: set = set()          # key names (without shift+) that are down
+        self.requests: set = set()
         self.shots: list = []
         self.reset()
+        self._clearance = ground_clearance(scene, GROUND_MARGIN * self.rig.start_distance)
 
     # --- resetting --------------------------------------------------------------------------------
 
-    def reset(self) -> None:
+    def reset(self) -> str:
         self.overrides: dict = {}       # RenderState field -> value, applied to every draw and block
         self.lights = tuple(self.base.lights)
         self.grid: Optional[int] = None
@@ -91,10 +64,12 @@ class LabState:
         self._draws = None
         self._terrain_draws: dict = {}  # terrain block key -> its Draw with the lab's states
         self.reset_camera()
+        return "everything reset to the scene file"
 
-    def reset_camera(self) -> None:
+    def reset_camera(self) -> str:
         self.rig = CameraRig.from_scene(self.base)
         self.moved = False
+        return "camera reset"
 
     def _changed(self, states: bool = True) -> None:
         """Something the frame's draws depend on changed; `states`: their render states or blocks."""
@@ -278,124 +253,84 @@ class LabState:
                 return p
             n += 1
 
-    # --- events (glfw constants) ------------------------------------------------------------------
+    def request(self, what: str) -> None:
+        assert what in REQUESTS, what
+        self.requests.add(what)
 
-    def _move_keys(self) -> dict:
-        g = self._glfw
-        return {g.KEY_W: (1, 0, 0), g.KEY_UP: (1, 0, 0), g.KEY_S: (-1, 0, 0), g.KEY_DOWN: (-1, 0, 0),
-                g.KEY_D: (0, 1, 0), g.KEY_RIGHT: (0, 1, 0), g.KEY_A: (0, -1, 0), g.KEY_LEFT: (0, -1, 0),
-                g.KEY_E: (0, 0, 1), g.KEY_PAGE_UP: (0, 0, 1), g.KEY_Q: (0, 0, -1), g.KEY_PAGE_DOWN: (0, 0, -1)}
+    # --- the camera ---------------------------------------------------------------------------------
 
-    def on_key(self, key: int, action: int, mods: int = 0) -> Optional[str]:
-        g = self._glfw
-        moves = self._move_keys()
-        if action == g.RELEASE:
+    def orbit(self, dx: float, dy: float) -> None:
+        """A drag of (dx, dy) pixels turns the eye around the target; it stays above the terrain."""
+        self.rig.orbit(dx * ORBIT_RADIANS_PER_PIXEL, dy * ORBIT_RADIANS_PER_PIXEL, self._clearance)
+        self.moved = True
+
+    def pan(self, dx: float, dy: float) -> None:
+        self.rig.pan(dx, dy)
+        self.moved = True
+
+    def zoom(self, steps: float) -> None:
+        """The wheel moves the eye; zooming out stops before the far plane would clip the scene.
+
+        The projection stays the scene's own (its near/far, its depth precision: what D3D9 draws with
+        that file), so the zoom is what gives way, not the far plane."""
+        corners = scene_corners(self.scene()) if self.far < float("inf") else None
+        self.rig.zoom(steps, self.rig.zoom_limit(corners, self.far) if corners is not None else float("inf"))
+        self.moved = True
+
+    def fly(self, forward: float, right: float, upward: float) -> None:
+        """Eye and target move together along the view's axes (world units)."""
+        self.rig.move(forward, right, upward)
+        self.moved = True
+
+    # --- events (key names, drags and wheel steps: keys.py) -------------------------------------------
+
+    def on_key(self, name: str, how: str = "press") -> Optional[str]:
+        """A key `name` went down ("press"), repeated ("repeat") or up ("release"). Keys act once per
+        press, not on repeat; "fly" keys act while held (update)."""
+        key = base_key(name)
+        if how == "release":
             self.held.discard(key)
             return None
-        if key in moves or key in (g.KEY_LEFT_SHIFT, g.KEY_RIGHT_SHIFT):
-            self.held.add(key)
+        self.held.add(key)
+        act = action(name)
+        if how != "press" or act is None or act[0] == "fly":
             return None
-        if action != g.PRESS:            # toggles act once per press, not on key repeat
-            return None
-        shift = bool(mods & g.MOD_SHIFT)
-        back = -1 if shift else 1
-        lights = {getattr(g, f"KEY_{i}"): i - 1 for i in range(1, 9)}
-        lights.update({getattr(g, f"KEY_KP_{i}"): i - 1 for i in range(1, 9)})
-        if key in lights:
-            return self.toggle_light(lights[key])
-        if key == g.KEY_M:
-            return self.cycle_shade(back)
-        if key == g.KEY_L:
-            return self.toggle("lighting")
-        if key == g.KEY_C:
-            return self.toggle("specularenable")
-        if key == g.KEY_V:
-            return self.toggle("localviewer")
-        if key == g.KEY_N:
-            return self.toggle("normalizenormals")
-        if key == g.KEY_F:
-            return self.toggle_wireframe()
-        if key == g.KEY_G:
-            return self.cycle_grid(back)
-        grids = {g.KEY_F5: 8, g.KEY_F6: 16, g.KEY_F7: 32, g.KEY_F8: 64, g.KEY_0: None, g.KEY_KP_0: None}
-        if key in grids:
-            return self.set_grid(grids[key])
-        if key == g.KEY_B:
-            return self.clear_terrain() if shift else self.add_block()
-        if key == g.KEY_BACKSPACE:
-            return self.clear_terrain()
-        if key in (g.KEY_P, g.KEY_F12, g.KEY_PRINT_SCREEN):
-            self.want_screenshot = True
-            return None
-        if key == g.KEY_R:
-            if shift:
-                self.reset()
-                return "everything reset to the scene file"
-            self.reset_camera()
-            return "camera reset"
-        if key == g.KEY_H:
-            self.want_help = True
-            return None
-        if key == g.KEY_ESCAPE:
-            self.want_quit = True
-            return None
-        return None
+        method, *args = act
+        return getattr(self, method)(*args)
 
-    def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
-        g = self._glfw
-        if action == g.PRESS and button in (g.MOUSE_BUTTON_LEFT, g.MOUSE_BUTTON_RIGHT):
-            x, y = self.cursor if self.cursor is not None else (0.0, 0.0)
-            self.drag = (button, x, y)
-        elif action == g.RELEASE and self.drag is not None and self.drag[0] == button:
-            self.drag = None
+    def on_drag(self, button: str, dx: float, dy: float) -> None:
+        """The mouse moved (dx, dy) pixels with `button` ("left", "right") down."""
+        act = ACTIONS.get(f"{button} drag")
+        if act is not None and (dx or dy):
+            method, *args = act
+            getattr(self, method)(*args, dx, dy)
 
-    def on_cursor(self, x: float, y: float) -> None:
-        g = self._glfw
-        self.cursor = (float(x), float(y))
-        if self.drag is None:
-            return
-        button, x0, y0 = self.drag
-        dx, dy = x - x0, y - y0
-        self.drag = (button, float(x), float(y))
-        if dx == 0 and dy == 0:
-            return
-        if button == g.MOUSE_BUTTON_LEFT:
-            self.rig.orbit(dx * ORBIT_RADIANS_PER_PIXEL, dy * ORBIT_RADIANS_PER_PIXEL)
-        else:
-            self.rig.pan(dx, dy)
-        self.moved = True
-
-    def on_scroll(self, xoffset: float, yoffset: float) -> None:
-        if yoffset:
-            self.rig.zoom(yoffset)
-            self.moved = True
+    def on_scroll(self, steps: float) -> None:
+        """The wheel turned `steps` notches (> 0: away from the user, zoom in)."""
+        if steps:
+            method, *args = ACTIONS["wheel"]
+            getattr(self, method)(*args, steps)
 
     def update(self, dt: float) -> None:
-        """Advance time: fly while movement keys are held."""
-        g = self._glfw
+        """Advance time: fly while "fly" keys are held (Shift held: FAST times faster)."""
         if not self.held or dt <= 0:
             return
-        moves = self._move_keys()
-        f = r = u = 0.0
-        for k in self.held:
-            if k in moves:
-                df, dr, du = moves[k]
-                f, r, u = f + df, r + dr, u + du
+        flying = [ACTIONS[k][1:] for k in self.held if k in ACTIONS and ACTIONS[k][0] == "fly"]
+        if not flying:
+            return
+        f, r, u = np.sum(flying, axis=0, dtype=np.float64)
         if f == r == u == 0:
             return
-        speed = FLY_SPEED * self.rig.start_distance * dt
-        if self.held & {g.KEY_LEFT_SHIFT, g.KEY_RIGHT_SHIFT}:
-            speed *= FAST
-        self.rig.move(f * speed, r * speed, u * speed)
-        self.moved = True
+        speed = FLY_SPEED * self.rig.start_distance * dt * (FAST if "shift" in self.held else 1.0)
+        self.fly(f * speed, r * speed, u * speed)
 
-    # --- title ------------------------------------------------------------------------------------
+    # --- title and state line ----------------------------------------------------------------------
 
-    def title(self, fps: Optional[float] = None) -> str:
+    def _summary(self) -> list:
+        """The state in the order that matters: shade mode, lighting and lights first (the title)."""
         st = self.render_state
         on = [str(s.index) for s in self.lights if s.enabled]
-        parts = [f"D3D9 lab: {Path(self.base.path).name}", st.shademode,
-                 f"lighting {_onoff(st.lighting)}", f"lights {' '.join(on) if on else 'none'}",
+        parts = [st.shademode, f"lighting {_onoff(st.lighting)}", f"lights {' '.join(on) if on else 'none'}",
                  f"specular {_onoff(st.specularenable)}", f"local viewer {_onoff(st.localviewer)}",
                  f"normalize {_onoff(st.normalizenormals)}", st.fillmode]
         if self.blocks:
@@ -404,9 +339,18 @@ class LabState:
             parts.append(f"grid {cells}")
             if self.terrain is not None:
                 parts.append(f"terrain {len(self.terrain.blocks)} blocks")
-        if fps is not None:
-            parts.append(f"{fps:.1f} fps")
-        return " | ".join(parts)
+        return parts
+
+    def title(self, fps: Optional[float] = None) -> str:
+        """Short, so that a 640-pixel window shows it whole: shade mode, lighting, lights, fps, scene.
+        The rest of the state is one key away (I: status())."""
+        parts = self._summary()[:3] + ([f"{fps:.0f} fps"] if fps is not None else [])
+        return f"{', '.join(parts)} - {Path(self.base.path).stem}"
+
+    def status(self) -> str:
+        """The whole state on one line (the I key), the camera as a [camera] table would give it."""
+        eye, at = (", ".join(f"{float(x):.6g}" for x in v) for v in (self.rig.eye, self.rig.at))
+        return f"{Path(self.base.path).name}: {', '.join(self._summary())}; eye [{eye}], at [{at}]"
 
 
 def _onoff(v) -> str:

@@ -1,45 +1,134 @@
-"""The lab's window: glfw events into LabState, LabView's frames onto the screen, screenshots."""
+"""The lab's window: glfw's key codes, buttons and cursor into LabState's key names and drags, LabView's
+frames onto the screen, screenshots.
+
+Two kinds of output: `say` answers what the user asked for (the key list on H, the state line on I,
+where a screenshot went) and always prints; `news` is the change log and the diagnostics, which -q
+silences. A screenshot that cannot be written is one line on stderr, and the lab goes on.
+"""
 from __future__ import annotations
 
+import functools
+import re
+import sys
 import time
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-from ..files import write_png
+from ..files import write_image
 from ..gl.contexts import ContextError, GlfwError, create_window
 from ..scene import Scene
-from .state import LabState, key_help
+from .keys import key_help
+from .state import LabState
 from .view import LabView
 
 
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+@functools.lru_cache(maxsize=None)
+def _key_names() -> dict:
+    """glfw key code -> key name (keys.py): glfw's KEY_ constants, letters, digits and F keys as printed
+    ("M", "1", "F5"), the rest lower case ("page_up", "kp_1"); both Shift keys are "shift"."""
+    import glfw
+    names = {}
+    for attr in dir(glfw):
+        if attr.startswith("KEY_") and attr not in ("KEY_UNKNOWN", "KEY_LAST"):
+            n = attr[4:]
+            names[getattr(glfw, attr)] = n if len(n) == 1 or re.fullmatch(r"F\d+", n) else n.lower()
+    names[glfw.KEY_LEFT_SHIFT] = names[glfw.KEY_RIGHT_SHIFT] = "shift"
+    return names
+
+
+def key_name(key: int, mods: int = 0) -> Optional[str]:
+    """The lab's name for a glfw key code with its modifiers: "M", "shift+M", "kp_1" (None: unknown)."""
+    import glfw
+    name = _key_names().get(key)
+    if name is None:
+        return None
+    return f"shift+{name}" if mods & glfw.MOD_SHIFT and name != "shift" else name
+
+
+def key_action(action: int) -> Optional[str]:
+    """glfw's PRESS / REPEAT / RELEASE as LabState.on_key's "press" / "repeat" / "release"."""
+    import glfw
+    return {glfw.PRESS: "press", glfw.REPEAT: "repeat", glfw.RELEASE: "release"}.get(action)
+
+
+def button_name(button: int) -> Optional[str]:
+    """The mouse buttons that drag: "left" and "right" (None: another button)."""
+    import glfw
+    return {glfw.MOUSE_BUTTON_LEFT: "left", glfw.MOUSE_BUTTON_RIGHT: "right"}.get(button)
+
+
+class Drag:
+    """Button presses and cursor positions as LabState.on_drag(button, dx, dy): the button pressed last
+    drags, until it is released."""
+
+    def __init__(self, state: LabState):
+        self.state = state
+        self.button: Optional[str] = None
+        self.at = (0.0, 0.0)
+
+    def press(self, button: str, x: float, y: float) -> None:
+        self.button, self.at = button, (float(x), float(y))
+
+    def release(self, button: str) -> None:
+        if button == self.button:
+            self.button = None
+
+    def move(self, x: float, y: float) -> None:
+        if self.button is None:
+            return
+        dx, dy = x - self.at[0], y - self.at[1]
+        self.at = (float(x), float(y))
+        self.state.on_drag(self.button, dx, dy)
+
+
 def write_shot(path: Path, image: np.ndarray, scene_path, say=print) -> None:
-    """Write a frame as `render` does (app.images.write_png, atomic) and say so in its words."""
-    write_png(path, image)
+    """Write a frame as `render` does (app.files, atomic) in the format `path` names and say so.
+
+    An OSError names `path` itself, not the temporary file beside it."""
+    try:
+        write_image(path, image)
+    except OSError as e:
+        raise OSError(e.errno, e.strerror or str(e), str(path)) from None
     say(f"{scene_path} -> {path} ({image.shape[1]}x{image.shape[0]})")
 
 
-def after_frame(state: LabState, view: LabView, scene_path, say=print) -> Optional[Path]:
-    """What a key asked for once the frame is drawn: a screenshot of it, the key list."""
+def after_frame(state: LabState, view: LabView, scene_path, say=print, err=_stderr) -> Optional[Path]:
+    """What the keys asked for once the frame is drawn: a screenshot of it (returns its path; a failure
+    is one line on `err` and the lab goes on), the key list, the state line."""
     path = None
-    if state.want_screenshot:
-        state.want_screenshot = False
-        path = state.screenshot_path()
-        write_shot(path, view.read(), scene_path, say)
-        state.shots.append(path)
-    if state.want_help:
-        state.want_help = False
+    if "screenshot" in state.requests:
+        state.requests.discard("screenshot")
+        target = state.screenshot_path()
+        try:
+            write_shot(target, view.read(), scene_path, say)
+        except OSError as e:
+            err(f"screenshot not saved: {e.filename}: {e.strerror}")
+        else:
+            state.shots.append(target)
+            path = target
+    if "help" in state.requests:
+        state.requests.discard("help")
         say(key_help())
+    if "state" in state.requests:
+        state.requests.discard("state")
+        say(state.status())
     return path
 
 
 def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[int] = None,
-        shot: Optional[Path] = None, shot_dir: Path = Path("."), hidden: bool = False, say=print) -> int:
+        shot: Optional[Path] = None, shot_dir: Path = Path("."), hidden: bool = False, say=print,
+        news=print) -> int:
     """The window loop of `python -m app lab`: `frames` frames (None: until closed), the last one saved
-    to `shot` if given, P/F12 screenshots into `shot_dir`; `say` prints a line of news."""
+    to `shot` if given, P/F12 screenshots into `shot_dir`. `say` answers the user's requests, `news`
+    prints the change log and diagnostics (module doc)."""
     state = LabState(scene, shot_dir=shot_dir)
-    say(key_help())
+    news(key_help())
 
     import glfw
     try:
@@ -51,23 +140,34 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
         first = (str(e).strip().splitlines() or [type(e).__name__])[0]
         raise ContextError(f"no GL 3.3 context in the window: {first}") from None
     view = None
+    drag = Drag(state)
     try:
         def on_key(win, key, scancode, action, mods):
-            msg = state.on_key(key, action, mods)
-            if msg:
-                say(msg)
+            name, how = key_name(key, mods), key_action(action)
+            if name is not None and how is not None:
+                msg = state.on_key(name, how)
+                if msg:
+                    news(msg)
+
+        def on_button(win, button, action, mods):
+            name = button_name(button)
+            if name is not None and action == glfw.PRESS:
+                drag.press(name, *glfw.get_cursor_pos(win))
+            elif name is not None and action == glfw.RELEASE:
+                drag.release(name)
+
         glfw.set_key_callback(window, on_key)
-        glfw.set_mouse_button_callback(window, lambda win, b, a, m: state.on_mouse_button(b, a, m))
-        glfw.set_cursor_pos_callback(window, lambda win, x, y: state.on_cursor(x, y))
-        glfw.set_scroll_callback(window, lambda win, x, y: state.on_scroll(x, y))
+        glfw.set_mouse_button_callback(window, on_button)
+        glfw.set_cursor_pos_callback(window, lambda win, x, y: drag.move(x, y))
+        glfw.set_scroll_callback(window, lambda win, x, y: state.on_scroll(y))
         view = LabView(ctx)
-        say(f"window {width}x{height}, framebuffer {'x'.join(map(str, glfw.get_framebuffer_size(window)))}, "
-            f"{ctx.info.get('GL_RENDERER', '?')} ({ctx.info.get('GL_VERSION', '?')})")
+        news(f"window {width}x{height}, framebuffer {'x'.join(map(str, glfw.get_framebuffer_size(window)))}, "
+             f"{ctx.info.get('GL_RENDERER', '?')} ({ctx.info.get('GL_VERSION', '?')})")
 
         drawn = 0
         start = last = last_title = time.perf_counter()
         window_frames, title, fps = 0, None, None
-        while not glfw.window_should_close(window) and not state.want_quit:
+        while not glfw.window_should_close(window) and "quit" not in state.requests:
             if frames is not None and drawn >= frames:
                 break
             glfw.poll_events()
@@ -93,8 +193,8 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
                 title = t
         elapsed = time.perf_counter() - start
         if drawn:
-            say(f"{drawn} frames in {elapsed:.2f} s ({drawn / elapsed:.1f} fps)" if elapsed > 0 else
-                f"{drawn} frames")
+            news(f"{drawn} frames in {elapsed:.2f} s ({drawn / elapsed:.1f} fps)" if elapsed > 0 else
+                 f"{drawn} frames")
         if shot is not None and view.fbo is not None:
             write_shot(shot, view.read(), scene_path, say)
     except GlfwError as e:
