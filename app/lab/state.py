@@ -13,6 +13,7 @@ glfw's codes into key names.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Optional
@@ -254,7 +255,7 @@ class LabState:
             n += 1
 
     def request(self, what: str) -> None:
-        assert what in REQUESTS, what
+        """Ask the window for one of REQUESTS once this frame is drawn."""
         self.requests.add(what)
 
     # --- the camera ---------------------------------------------------------------------------------
@@ -273,8 +274,8 @@ class LabState:
 
         The projection stays the scene's own (its near/far, its depth precision: what D3D9 draws with
         that file), so the zoom is what gives way, not the far plane."""
-        corners = scene_corners(self.scene()) if self.far < float("inf") else None
-        self.rig.zoom(steps, self.rig.zoom_limit(corners, self.far) if corners is not None else float("inf"))
+        corners = scene_corners(self.scene()) if math.isfinite(self.far) else None
+        self.rig.zoom(steps, math.inf if corners is None else self.rig.zoom_limit(corners, self.far))
         self.moved = True
 
     def fly(self, forward: float, right: float, upward: float) -> None:

@@ -20,7 +20,7 @@ from app.cli.lab import register
 from app.files import read_png
 from app.lab.camera import FLY_SPEED, GROUND_MARGIN, far_plane
 from app.lab.keys import ACTIONS, KEYS, key_help
-from app.lab.state import LabState
+from app.lab.state import REQUESTS, LabState
 from app.lab.view import LabView
 from app.lab.window import Drag, after_frame
 from app.resources import ROOT
@@ -411,6 +411,8 @@ def test_every_action_in_the_key_table_is_a_lab_state_call():
         inspect.signature(fn).bind(None, *args, *extra.get(name, ()))
         if method == "fly":
             assert sorted(map(abs, args)) == [0, 0, 1], name
+        if method == "request":
+            assert args[0] in REQUESTS, name
     bound = [name for line in KEYS for name in line.actions]
     assert len(bound) == len(set(bound)), "a key is bound on two lines of the key list"
 
