@@ -71,12 +71,9 @@ class CameraRig:
         made; an eye already below may always move up.
         """
         new = self._orbited(yaw, pitch)
-        if new is None or clearance is None:
-            if new is not None:
-                self.eye = new
+        if new is None:
             return
-        ahead = clearance(new)
-        if ahead >= 0 or ahead >= clearance(self.eye):
+        if clearance is None or clearance(new) >= min(0.0, clearance(self.eye)):
             self.eye = new
             return
         if clearance(self._orbited(yaw, 0.0)) < 0:
