@@ -6,7 +6,8 @@ import argparse
 from ..files import IMAGE_FORMATS
 from ..lab.keys import key_help
 from ..lab.state import DEFAULT_SCENE
-from .common import UsageError, check_output_dir, check_output_file, int_arg, positive_int, warn
+from .common import (UsageError, check_output_dir, check_output_file, int_arg, positive_int, scene_inputs,
+                     warn)
 
 
 def register(subparsers) -> None:
@@ -45,7 +46,7 @@ def cmd_lab(args) -> int:
                          f"the name must end in {', '.join(IMAGE_FORMATS)}")
     scene = load_scene(args.scene)
     if shot is not None:
-        check_output_file(shot)
+        shot = check_output_file(shot, scene_inputs(scene))   # never the scene or its height map
     shot_dir = Path(args.shot_dir)
     check_output_dir(shot_dir)
     warn(scene, args)

@@ -372,3 +372,11 @@ def test_16_bit_mid_grey_against_white_differs_at_16_bits(tmp_path, capsys):
     heat = np.asarray(Image.open(tmp_path / "d.png"))
     # 128 levels at 8 bits: past yellow (16) towards white, never the grey of "no difference"
     assert heat.dtype == np.uint8 and np.all(heat[..., :2] == 255) and np.all(heat[..., 2] > 0)
+
+
+def test_lab_screenshot_that_is_the_scene_is_refused(scene, capsys):
+    before = scene.read_bytes()
+    link = scene.with_name("shot.png")
+    link.symlink_to(scene)
+    rc, _, err = run("lab", scene, "--frames", "1", "--screenshot", link, capsys=capsys)
+    assert rc == 2 and "is the input" in one_error_line(err) and scene.read_bytes() == before
