@@ -6,7 +6,8 @@ import json
 import time
 from pathlib import Path
 
-from .common import add_context_args, add_size_args, check_output_file, open_context, sized, write_output_png
+from .common import (add_context_args, add_path_arg, add_size_args, check_output_file, open_renderer, sized,
+                     write_output_png)
 
 
 def register(subparsers) -> None:
@@ -23,11 +24,14 @@ def register(subparsers) -> None:
                               description="Render a scene with GL and with the reference and compare "
                                           "coverage and colour. Exit 0 within tolerance (coverage "
                                           "mismatches <= 0.01% of pixels, >= 99.9% of covered pixels "
-                                          "within 1 LSB), 1 outside it, 2 bad scene, 3 no GL context.")
+                                          "within 1 LSB), 1 outside it, 2 bad scene, 3 no GL context. "
+                                          "--path legacy checks GL's own fixed-function lighting instead, "
+                                          "to measure what that port gets wrong.")
     c.add_argument("scene", help="scene file (.toml)")
     c.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     add_size_args(c)
     add_context_args(c)
+    add_path_arg(c)
     c.set_defaults(func=cmd_check)
 
 
@@ -49,15 +53,14 @@ def cmd_reference(args) -> int:
 def cmd_check(args) -> int:
     from ..compare.agreement import agreement
     from ..gl.contexts import renderer_name
-    from ..gl.renderer import Renderer
     from ..reference import render
     from ..scene import load_scene
 
     scene = sized(load_scene(args.scene), args)
-    ctx = open_context(args)
+    path = getattr(args, "path", "glsl")
+    ctx, renderer = open_renderer(args)
     try:
         gl_name = renderer_name(ctx)
-        renderer = Renderer(ctx)
         gl, gl_cov, gl_ms = renderer.render_with_coverage(scene)
         renderer.release()
     finally:
@@ -66,13 +69,13 @@ def cmd_check(args) -> int:
     ref, ref_cov = render(scene)
     ref_ms = (time.perf_counter() - t0) * 1e3
     result = agreement(gl, gl_cov, ref, ref_cov)
-    result.update(scene=str(args.scene), width=scene.target.width, height=scene.target.height,
+    result.update(scene=str(args.scene), path=path, width=scene.target.width, height=scene.target.height,
                   gl_ms=round(gl_ms, 3), reference_ms=round(ref_ms, 3), gl_renderer=gl_name)
     if args.json:
         print(json.dumps(result))
     else:
         r = result
-        print(f"{args.scene} ({r['width']}x{r['height']}, {gl_name}): {r['pixels']} pixels compared, "
+        print(f"{args.scene} ({r['width']}x{r['height']}, {gl_name}, {path} path): {r['pixels']} pixels compared, "
               f"coverage mismatches {r['coverage_mismatch']} (limit {r['coverage_mismatch_limit']}), "
               f"max channel difference {r['max_diff']}, over 1 LSB {r['over_1lsb']} "
               f"(limit {r['over_1lsb_limit']}); GL {gl_ms:.1f} ms, reference {ref_ms:.1f} ms: "

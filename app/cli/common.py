@@ -22,6 +22,38 @@ def add_context_args(p: argparse.ArgumentParser) -> None:
                    help="EGL device: auto, software (Mesa llvmpipe, reproducible) or an index")
 
 
+PATHS = ("glsl", "legacy")
+
+
+def add_path_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--path", choices=PATHS, default="glsl",
+                   help="glsl: D3D9's lighting reproduced in shaders (default); legacy: GL's own "
+                        "fixed-function lighting (glLight, glMaterial), the obvious port, for comparison")
+
+
+def open_renderer(args):
+    """(context, renderer) for --path: the GLSL renderer on create_context's core context, or the
+    legacy renderer on its own compatibility-profile EGL context."""
+    if getattr(args, "path", "glsl") != "legacy":
+        from ..gl.renderer import Renderer
+        ctx = open_context(args)
+        return ctx, Renderer(ctx)
+    if args.backend == "osmesa":
+        raise UsageError("--path legacy draws through EGL only (PyOpenGL's calls reach EGL's context); "
+                         "use --backend egl or auto")
+    if getattr(args, "upload", "up") != "up":
+        raise UsageError(f"--upload {args.upload}: the legacy path copies vertices on every draw; "
+                         "use --upload up")
+    from ..gl.contexts import create_compat_context
+    from ..gl.legacy_renderer import LegacyRenderer
+    ctx = create_compat_context(device=args.device)
+    try:
+        return ctx, LegacyRenderer(ctx)
+    except Exception:
+        ctx.release()
+        raise
+
+
 def device_arg(text: str) -> str:
     """--device: auto, software or a non-negative EGL device index."""
     if text in ("auto", "software") or (text.isdigit() and len(text) < 6):

@@ -6,8 +6,8 @@ import time
 from pathlib import Path
 
 from ..resources import SCENE_DIR, shipped_scenes
-from .common import (UsageError, add_context_args, add_size_args, check_output_file, make_output_dir,
-                     open_context, sized, warn, write_output_png)
+from .common import (UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
+                     make_output_dir, open_renderer, sized, warn, write_output_png)
 
 
 def register(sub) -> None:
@@ -16,6 +16,7 @@ def register(sub) -> None:
     r.add_argument("scene", help="scene file (.toml)")
     r.add_argument("-o", "--output", required=True, help="output PNG")
     add_context_args(r)
+    add_path_arg(r)
     add_size_args(r)
     r.add_argument("--upload", choices=("up", "static"), default="up",
                    help="per-draw upload like DrawIndexedPrimitiveUP (default) or static buffers")
@@ -28,6 +29,7 @@ def register(sub) -> None:
     s.add_argument("scenes", nargs="*", help="scene files (default: assets/scenes/**/*.toml)")
     s.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     add_context_args(s)
+    add_path_arg(s)
     add_size_args(s)
     s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
     s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
@@ -35,7 +37,6 @@ def register(sub) -> None:
 
 
 def cmd_render(args) -> int:
-    from ..gl.renderer import Renderer
     from ..scene import frame_draws, load_scene
 
     out = Path(args.output)
@@ -43,8 +44,8 @@ def cmd_render(args) -> int:
     check_output_file(out)
     draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
     warn(scene, args, draws)
-    ctx = open_context(args)
-    img = Renderer(ctx).render(scene, upload=args.upload, draws=draws)
+    _, renderer = open_renderer(args)
+    img = renderer.render(scene, upload=args.upload, draws=draws)
     write_output_png(out, img)
     print(f"{args.scene} -> {out} ({img.shape[1]}x{img.shape[0]})")
     return 0
@@ -67,7 +68,6 @@ def output_name(scene_path: Path, out_dir: Path) -> Path:
 
 def cmd_shots(args) -> int:
     from ..files import write_png
-    from ..gl.renderer import Renderer
     from ..scene import SceneError, frame_draws, load_scene
 
     out_dir = Path(args.output)
@@ -81,8 +81,7 @@ def cmd_shots(args) -> int:
         if other is not path:
             raise UsageError(f"{path}: would overwrite the output of {other} "
                              f"({output_name(path, out_dir)}); render them into separate folders")
-    ctx = open_context(args)
-    renderer = Renderer(ctx)
+    _, renderer = open_renderer(args)
     failed = 0
     for i, path in enumerate(files, 1):
         tag = f"[{i}/{len(files)}]"

@@ -44,17 +44,17 @@ def fmt_vec(v) -> str:
     return "(" + ", ".join(fmt(x) for x in v) + ")"
 
 
-def _used_vertices(draw: Draw) -> np.ndarray:
+def used_vertices(draw: Draw) -> np.ndarray:
     """The vertices the draw call actually references (all of them for DrawPrimitiveUP)."""
     if draw.indices is None:
         return draw.vertices[: draw.index_count]
     return draw.vertices[np.unique(draw.indices)]
 
 
-def _view_positions(draw: Draw, view: np.ndarray) -> np.ndarray:
+def view_positions(draw: Draw, view: np.ndarray) -> np.ndarray:
     """(N, 3) float64 view-space positions of the draw's referenced vertices: position·World·View."""
     wv = draw.world @ view
-    p = _used_vertices(draw)["position"].astype(np.float64)
+    p = used_vertices(draw)["position"].astype(np.float64)
     return p @ wv[:3, :3] + wv[3, :3]
 
 
@@ -76,7 +76,7 @@ def _merge(pairs: list) -> list:
 
 def vertex_colors_zero(draw: Draw, source: str) -> bool:
     field = {"color1": "diffuse", "color2": "specular"}[source]
-    rgba = d3d.d3dcolor_to_rgba(_used_vertices(draw)[field])
+    rgba = d3d.d3dcolor_to_rgba(used_vertices(draw)[field])
     return not np.any(rgba[:, :3])
 
 
@@ -168,7 +168,7 @@ def _unnormalised(scene: Scene, lit: list) -> list:
     for d in lit:
         if not d.fvf.normal or d.render_state.normalizenormals:
             continue
-        n = _used_vertices(d)["normal"].astype(np.float64)
+        n = used_vertices(d)["normal"].astype(np.float64)
         length = np.linalg.norm(n, axis=1)
         nonzero = length > 0
         off = nonzero & (np.abs(length - 1.0) > NORMAL_TOLERANCE)
@@ -214,7 +214,7 @@ def _lights_missing_geometry(scene: Scene, lit: list) -> list:
     if not local or not lit:
         return []
     view = scene.view
-    P = np.concatenate([_view_positions(d, view) for d in lit])
+    P = np.concatenate([view_positions(d, view) for d in lit])
     n = len(P)
     # Per-pixel draws light interpolated positions, which can fall inside a cone or range between vertices.
     caveat = (" (perpixel draws may still catch it between vertices)"

@@ -1,6 +1,8 @@
 """What the renderer will do for a scene, as printable text (`explain`): the diagnostics, each draw's
 vertex format and size, the lights in view space, the live terms of the lighting equation and the
 shader variants with their GLSL #defines. It needs no GL: "model only what a scene needs" made visible.
+For the legacy path (GL's fixed function) the variants give way to what that port sets and loses
+(legacy.py).
 """
 from __future__ import annotations
 
@@ -11,6 +13,9 @@ from .. import d3d
 from ..gl.variants import VariantKey
 from ..scene import Draw, Scene, frame_draws
 from .caveats import SOURCE_NAMES, ambient_rgb, color_source_zero, diagnose, fmt, fmt_vec, join, rgb_zero
+from .legacy import legacy_lines
+
+PATHS = ("glsl", "legacy")
 
 
 @dataclass
@@ -102,8 +107,10 @@ def _term_lines(scene: Scene, g: _Group) -> list:
     return out
 
 
-def explain(scene: Scene) -> str:
-    """The diagnostics plus what the renderer will do for this scene, as printable text."""
+def explain(scene: Scene, path: str = "glsl") -> str:
+    """The diagnostics plus what the renderer of `path` ("glsl" or "legacy") will do, as printable text."""
+    if path not in PATHS:
+        raise ValueError(f"path must be one of {PATHS}, got {path!r}")
     draws = frame_draws(scene)
     out = [f"scene: {scene.path}",
            f"target: {scene.target.width}x{scene.target.height}, clear 0x{scene.target.clear:08X}"]
@@ -128,8 +135,11 @@ def explain(scene: Scene) -> str:
         st = d.render_state
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
                    f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
-                   f"{st.shademode}, lighting {'on' if st.lighting else 'off'}; variant #{gid + 1}")
+                   f"{st.shademode}, lighting {'on' if st.lighting else 'off'}"
+                   f"{f'; variant #{gid + 1}' if path == 'glsl' else ''}")
     out += _light_lines(scene)
+    if path == "legacy":
+        return "\n".join(out + legacy_lines(scene, draws)) + "\n"
     out.append(f"shader variants: {len(groups)}")
     for i, g in enumerate(groups, 1):
         out.append(f"  #{i} {g.key.label}  ({join(g.wheres)})")

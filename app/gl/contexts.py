@@ -4,6 +4,9 @@ All three end in a moderngl.Context of at least GL 3.3 core, so the renderer nev
 got. EGL is glcontext's backend (surfaceless device platform, no display); OSMesa is a small ctypes loader
 for Mesa builds that still ship libOSMesa. With several EGL devices (a GPU beside Mesa's software device)
 `device="software"` picks llvmpipe so screenshots are reproducible.
+
+The legacy path (app/gl/legacy_renderer.py) has a fourth kind, its own: an EGL context with the
+compatibility profile (create_compat_context), made only when that path asks; create_context's stays core.
 """
 from __future__ import annotations
 
@@ -27,27 +30,39 @@ class ContextError(RuntimeError):
 EGL_EXTENSIONS = 0x3055
 
 
-def egl_devices() -> list:
-    """[(index, extension string)] of the EGL devices glcontext can open, via EGL_EXT_device_enumeration."""
+def _libegl():
     name = ctypes.util.find_library("EGL")
     if not name:
         raise ContextError("libEGL not found (install: " + PACKAGES["egl"] + ")")
     egl = ctypes.CDLL(name)
     egl.eglGetProcAddress.restype = ctypes.c_void_p
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    return egl
+
+
+def _egl_device_handles(egl) -> list:
+    """The EGLDeviceEXTs of EGL_EXT_device_enumeration, in glcontext's index order ([] without it)."""
     q = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
-    s = egl.eglGetProcAddress(b"eglQueryDeviceStringEXT")
-    if not q or not s:
+    if not q:
         return []
     query = ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
                              ctypes.POINTER(ctypes.c_int))(q)
-    string = ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int)(s)
     n = ctypes.c_int(0)
     if not query(0, None, ctypes.byref(n)) or n.value <= 0:
         return []
     devs = (ctypes.c_void_p * n.value)()
     query(n.value, devs, ctypes.byref(n))
-    return [(i, (string(devs[i], EGL_EXTENSIONS) or b"").decode()) for i in range(n.value)]
+    return list(devs[: n.value])
+
+
+def egl_devices() -> list:
+    """[(index, extension string)] of the EGL devices glcontext can open, via EGL_EXT_device_enumeration."""
+    egl = _libegl()
+    s = egl.eglGetProcAddress(b"eglQueryDeviceStringEXT")
+    if not s:
+        return []
+    string = ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int)(s)
+    return [(i, (string(d, EGL_EXTENSIONS) or b"").decode()) for i, d in enumerate(_egl_device_handles(egl))]
 
 
 def _egl_device_index(device: str) -> Optional[int]:
@@ -73,6 +88,106 @@ def create_egl_context(device: str = "auto") -> moderngl.Context:
     index = _egl_device_index(device)
     kwargs = {} if index is None else {"device_index": index}
     return moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl", **kwargs)
+
+
+# --- EGL, compatibility profile (the legacy path only) -----------------------------------------------
+
+EGL_PLATFORM_DEVICE_EXT, EGL_OPENGL_API, EGL_NONE = 0x313F, 0x30A2, 0x3038
+EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT = 0x3033, 0x0001, 0x3040, 0x0008
+EGL_RED_SIZE, EGL_GREEN_SIZE, EGL_BLUE_SIZE, EGL_DEPTH_SIZE = 0x3024, 0x3023, 0x3022, 0x3025
+EGL_CONTEXT_MAJOR_VERSION, EGL_CONTEXT_MINOR_VERSION = 0x3098, 0x30FB
+EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT = 0x30FD, 0x0002
+
+
+class EGLCompatLoader:
+    """moderngl's loader protocol over an EGL context with the compatibility profile.
+
+    glcontext makes core contexts only, so this one is made here, the way glcontext makes its own: the
+    device platform on the same EGL device (so `--device software` is llvmpipe on both paths), a
+    pbuffer-capable RGB8 config, then surfaceless make-current (the renderer draws into its own
+    framebuffer). The EGLDisplay is the one glcontext's contexts on that device share, so it is never
+    terminated, only this context destroyed.
+    """
+
+    def __init__(self, device: str = "auto"):
+        index = _egl_device_index(device) or 0
+        egl = self.egl = _libegl()
+        devices = _egl_device_handles(egl)
+        if index >= len(devices):
+            raise ContextError(f"EGL: {len(devices)} devices, so no device {index} to make a "
+                               f"compatibility-profile context on (install: {PACKAGES['egl']})")
+        get_display = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
+        if not get_display:
+            raise ContextError("EGL: eglGetPlatformDisplayEXT missing (EGL_EXT_platform_device)")
+        get_display = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p)(
+            get_display)
+        for f, res, args in (("eglInitialize", ctypes.c_uint, [ctypes.c_void_p] * 3),
+                             ("eglChooseConfig", ctypes.c_uint, [ctypes.c_void_p, ctypes.c_void_p,
+                                                                 ctypes.POINTER(ctypes.c_void_p), ctypes.c_int,
+                                                                 ctypes.POINTER(ctypes.c_int)]),
+                             ("eglBindAPI", ctypes.c_uint, [ctypes.c_uint]),
+                             ("eglCreateContext", ctypes.c_void_p, [ctypes.c_void_p] * 4),
+                             ("eglMakeCurrent", ctypes.c_uint, [ctypes.c_void_p] * 4),
+                             ("eglDestroyContext", ctypes.c_uint, [ctypes.c_void_p] * 2),
+                             ("eglGetCurrentContext", ctypes.c_void_p, []),
+                             ("eglGetError", ctypes.c_int, [])):
+            getattr(egl, f).restype, getattr(egl, f).argtypes = res, args
+        self.dpy = get_display(EGL_PLATFORM_DEVICE_EXT, devices[index], None)
+        if not self.dpy or not egl.eglInitialize(self.dpy, None, None):
+            raise ContextError(f"EGL: cannot initialise device {index} (error {egl.eglGetError():#x})")
+        config_attribs = (ctypes.c_int * 13)(EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RED_SIZE, 8, EGL_GREEN_SIZE,
+                                              8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 8, EGL_RENDERABLE_TYPE,
+                                              EGL_OPENGL_BIT, EGL_NONE)
+        config, count = ctypes.c_void_p(), ctypes.c_int(0)
+        if not egl.eglChooseConfig(self.dpy, config_attribs, ctypes.byref(config), 1, ctypes.byref(count)) \
+                or count.value < 1:
+            raise ContextError(f"EGL: device {index} has no OpenGL config (error {egl.eglGetError():#x})")
+        if not egl.eglBindAPI(EGL_OPENGL_API):
+            raise ContextError("EGL: eglBindAPI(EGL_OPENGL_API) failed: no desktop OpenGL here")
+        context_attribs = (ctypes.c_int * 7)(EGL_CONTEXT_MAJOR_VERSION, GL_REQUIRE // 100,
+                                             EGL_CONTEXT_MINOR_VERSION, GL_REQUIRE // 10 % 10,
+                                             EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                             EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL_NONE)
+        self.ctx = egl.eglCreateContext(self.dpy, config, None, context_attribs)
+        if not self.ctx:
+            raise ContextError(f"EGL: this driver makes no OpenGL {GL_REQUIRE // 100}.{GL_REQUIRE // 10 % 10} "
+                               f"compatibility-profile context (error {egl.eglGetError():#x}); the legacy "
+                               f"path needs one (Mesa's llvmpipe has it)")
+        self.__enter__()
+
+    def load_opengl_function(self, name: str) -> int:
+        return self.egl.eglGetProcAddress(name.encode()) or 0
+
+    def __enter__(self):
+        self.egl.eglBindAPI(EGL_OPENGL_API)
+        if not self.egl.eglMakeCurrent(self.dpy, None, None, self.ctx):
+            raise ContextError(f"EGL: eglMakeCurrent failed for the compatibility context "
+                               f"(error {self.egl.eglGetError():#x})")
+
+    def __exit__(self, *args):
+        pass
+
+    def release(self):
+        if self.ctx:
+            if self.egl.eglGetCurrentContext() == self.ctx:
+                self.egl.eglMakeCurrent(self.dpy, None, None, None)
+            self.egl.eglDestroyContext(self.dpy, self.ctx)
+            self.ctx = None
+
+
+def create_compat_context(device: str = "auto") -> moderngl.Context:
+    """A headless GL compatibility-profile context (glLight and friends work) on an EGL device.
+
+    Only the legacy path asks for one; every other path keeps create_context's core profile.
+    """
+    loader = EGLCompatLoader(device)
+    try:
+        ctx = moderngl.create_context(require=GL_REQUIRE, context=loader)
+    except Exception as e:  # moderngl reports a too-old context as a plain Exception
+        loader.release()
+        raise ContextError(f"EGL compatibility context: {str(e).strip() or type(e).__name__}") from None
+    ctx.extra = {"egl_compat": loader, "get_proc_address": loader.load_opengl_function}
+    return ctx
 
 
 # --- OSMesa -------------------------------------------------------------------------------------------

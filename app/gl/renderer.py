@@ -51,6 +51,53 @@ def _set(prog: moderngl.Program, name: str, value) -> None:
         u.value = value
 
 
+def polygon_mode_function(ctx: moderngl.Context):
+    """glPolygonMode for `ctx` (moderngl wraps no GL_POINT fill): like D3D9's FILLMODE it applies after
+    culling, for points as for lines."""
+    addr = gl_proc_address(ctx, "glPolygonMode")
+    if not addr:
+        raise RuntimeError("glPolygonMode not found for this context")
+    return ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(addr)
+
+
+def offscreen_framebuffer(ctx: moderngl.Context, size) -> moderngl.Framebuffer:
+    """The render target D3D9's frame lands in: RGBA8 colour and a 24-bit depth buffer."""
+    return ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)],
+                           depth_attachment=ctx.depth_renderbuffer(size))
+
+
+def release_framebuffer(fbo) -> None:
+    for a in (*fbo.color_attachments, fbo.depth_attachment):
+        a.release()
+    fbo.release()
+
+
+def read_frame(fbo, size) -> np.ndarray:
+    """(H, W, 4) uint8 RGBA. Memory row 0 is D3D's top row (the y mirror in the clip-space remap), so no
+    flip is needed."""
+    data = fbo.read(components=4, alignment=1)
+    return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
+
+
+def apply_render_state(ctx: moderngl.Context, st: d3d.RenderState, fbo, polygon_mode) -> None:
+    """D3D9's cull, depth and fill states as GL state, for a clip space whose y is mirrored."""
+    if st.cullmode == "none":
+        ctx.disable(moderngl.CULL_FACE)
+    else:
+        # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen
+        # turning: D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
+        ctx.enable(moderngl.CULL_FACE)
+        ctx.front_face = "ccw"
+        ctx.cull_face = "back" if st.cullmode == "ccw" else "front"
+    if st.zenable:
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = DEPTH_FUNCS[st.zfunc]
+    else:
+        ctx.disable(moderngl.DEPTH_TEST)
+    fbo.depth_mask = bool(st.zwriteenable)
+    polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES[st.fillmode])
+
+
 def light_uniforms(scene: Scene) -> dict:
     """The enabled lights in index order, moved into view space by View (float64, then float32)."""
     n = 8
@@ -74,6 +121,21 @@ def light_uniforms(scene: Scene) -> dict:
     return u
 
 
+def render_with_coverage(render, scene: Scene) -> tuple:
+    """(image, coverage (H, W) bool, ms): the frame `render(scene)` draws, and which pixels a draw wrote.
+
+    Nothing blends, so rendering twice with two clear colours that differ in every channel tells
+    them apart: a pixel that comes out the same both times was written by a draw. The first render
+    also compiles the shaders; the second, timed one gives the frame time."""
+    other = dataclasses.replace(scene, target=dataclasses.replace(scene.target,
+                                                                  clear=scene.target.clear ^ 0xFFFFFFFF))
+    first = render(other)
+    t0 = time.perf_counter()
+    img = render(scene)
+    ms = (time.perf_counter() - t0) * 1e3
+    return img, np.all(first == img, axis=2), ms
+
+
 class Renderer:
     """Draws scenes with one moderngl context; compiled variants are cached by their key."""
 
@@ -86,11 +148,7 @@ class Renderer:
         self._frame = (None, [])           # (scene, its draws) for static buffers without draws=
         self.make_current()   # the state below belongs to this context, whatever was current before
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
-        # glPolygonMode: like D3D9's FILLMODE it applies after culling, for points as for lines.
-        addr = gl_proc_address(ctx, "glPolygonMode")
-        if not addr:
-            raise RuntimeError("glPolygonMode not found for this context")
-        self._polygon_mode = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(addr)
+        self._polygon_mode = polygon_mode_function(ctx)
 
     def make_current(self) -> None:
         """Every public call starts here: the state below belongs to this renderer's context."""
@@ -202,35 +260,14 @@ class Renderer:
 
     def _release_framebuffer(self) -> None:
         if self._fbo is not None:
-            for a in (*self._fbo.color_attachments, self._fbo.depth_attachment):
-                a.release()
-            self._fbo.release()
+            release_framebuffer(self._fbo)
             self._fbo = None
 
     def _framebuffer(self, size):
         if self._fbo is None or self._fbo.size != size:
             self._release_framebuffer()
-            self._fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4)],
-                                             depth_attachment=self.ctx.depth_renderbuffer(size))
+            self._fbo = offscreen_framebuffer(self.ctx, size)
         return self._fbo
-
-    def _apply_state(self, st: d3d.RenderState, fbo) -> None:
-        ctx = self.ctx
-        if st.cullmode == "none":
-            ctx.disable(moderngl.CULL_FACE)
-        else:
-            # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen
-            # turning: D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
-            ctx.enable(moderngl.CULL_FACE)
-            ctx.front_face = "ccw"
-            ctx.cull_face = "back" if st.cullmode == "ccw" else "front"
-        if st.zenable:
-            ctx.enable(moderngl.DEPTH_TEST)
-            ctx.depth_func = DEPTH_FUNCS[st.zfunc]
-        else:
-            ctx.disable(moderngl.DEPTH_TEST)
-        fbo.depth_mask = bool(st.zwriteenable)
-        self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES[st.fillmode])
 
     def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> None:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one)."""
@@ -252,7 +289,7 @@ class Renderer:
             key = self.variant_key(scene, draw, uber)
             prog = self.program(key)
             self._uniforms(prog, scene, draw, lights, key, size)
-            self._apply_state(draw.render_state, fbo)
+            apply_render_state(self.ctx, draw.render_state, fbo, self._polygon_mode)
             buffers = self._buffers(draw, upload)
             vao = self._vertex_array(prog, draw, buffers)
             vao.render(PRIMITIVE_MODES[draw.primitive])
@@ -269,9 +306,7 @@ class Renderer:
     def read(self, scene: Scene) -> np.ndarray:
         size = (scene.target.width, scene.target.height)
         self.make_current()
-        data = self._framebuffer(size).read(components=4, alignment=1)
-        # Memory row 0 is D3D's top row (the vertex shader mirrors y), so no flip is needed.
-        return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
+        return read_frame(self._framebuffer(size), size)
 
     def render(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None) -> np.ndarray:
         """One frame as (H, W, 4) uint8 RGBA, top row first."""
@@ -279,18 +314,7 @@ class Renderer:
         return self.read(scene)
 
     def render_with_coverage(self, scene: Scene) -> tuple:
-        """(image, coverage (H, W) bool, ms): the frame, and which pixels a draw wrote.
-
-        Nothing blends, so rendering twice with two clear colours that differ in every channel tells
-        them apart: a pixel that comes out the same both times was written by a draw. The first render
-        also compiles the shaders; the second, timed one gives the frame time."""
-        other = dataclasses.replace(scene, target=dataclasses.replace(scene.target,
-                                                                      clear=scene.target.clear ^ 0xFFFFFFFF))
-        first = self.render(other)
-        t0 = time.perf_counter()
-        img = self.render(scene)
-        ms = (time.perf_counter() - t0) * 1e3
-        return img, np.all(first == img, axis=2), ms
+        return render_with_coverage(self.render, scene)
 
     def vertex_colors(self, scene: Scene, draw: Draw, uber: bool = False):
         """Lit colour0 and colour1 of each vertex of `draw` (transform feedback), float32 (N, 4) each.
