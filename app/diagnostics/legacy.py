@@ -71,13 +71,22 @@ def _light_losses(scene: Scene, draw: Draw) -> list:
     out = []
     P = view_positions(draw, scene.view)
     n = len(P)
+    scaled = np.zeros(n)            # per vertex: sum over the lights of Atten times its largest colour
+    on_light = np.zeros(n, dtype=bool)
     for slot, v in zip(scene.enabled_lights, d3d.view_lights(scene.enabled_lights, scene.view)):
         L = v.light
         if L.type == "directional":
             continue
         delta = P - v.position                 # light to vertex
         dist = np.linalg.norm(delta, axis=1)
-        beyond = int(np.count_nonzero(dist > L.range))
+        reach = dist <= L.range
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            atten = 1.0 / (L.attenuation0 + L.attenuation1 * dist + L.attenuation2 * dist * dist)
+        biggest = max(abs(c) for c in (*L.ambient[:3], *L.diffuse[:3], *L.specular[:3]))
+        if biggest > 0:
+            scaled += np.where(reach, atten * biggest, 0.0)
+        on_light |= reach & (dist == 0)
+        beyond = int(np.count_nonzero(~reach))
         if beyond:
             out.append(Loss("drops", f"light[{slot.index}] range {fmt(L.range)}",
                             f"GL has no cut: {beyond} of {n} vertices lie beyond it and are lit"))
@@ -92,6 +101,11 @@ def _light_losses(scene: Scene, draw: Draw) -> list:
                                 f"GL has no inner cone: spot factor rho^{fmt(light.spot_exponent)} inside "
                                 f"GL_SPOT_CUTOFF {fmt(light.spot_cutoff)}° (phi/2) instead of 1 inside "
                                 f"theta/2 and D3D's falloff between; {inside} of {n} vertices inside the cone"))
+    hard = int(np.count_nonzero(on_light | ~(scaled < d3d.FLT_MAX)))
+    if hard:
+        out.append(Loss("approximates", "D3D9's arithmetic rules (1/0 = inf, 0·inf = 0, saturate(inf) = 1)",
+                        f"{hard} of {n} vertices sit on a light or get light sums beyond float32; GL's "
+                        "fixed function computes IEEE floats there (0·inf = NaN)"))
     return out
 
 

@@ -402,6 +402,10 @@ def test_explain_legacy_lists_what_each_draw_loses():
     assert "GL_SPOT_CUTOFF 31.5127°" in terrain_text                      # degrees(1.1 / 2)
     huge = explain(load_scene(ROOT / "assets/scenes/hard/power_huge.toml"), path="legacy")
     assert "approximates [material] power 10000: GL_SHININESS is at most 128" in huge
+    # a point light on a vertex (d = 0, a0 = 0: Atten = 1/0), and Atten = 1/1e-40 beyond float32
+    for hard, count in (("light_at_vertex", "1 of 15 vertices"), ("attenuation_tiny", "4 of 4 vertices")):
+        text = explain(load_scene(ROOT / f"assets/scenes/hard/{hard}.toml"), path="legacy")
+        assert f"approximates D3D9's arithmetic rules (1/0 = inf, 0·inf = 0, saturate(inf) = 1): {count}" in text
     unlit = explain(load_scene(ROOT / "assets/scenes/states/unlit_strip_fan.toml"), path="legacy")
     assert unlit.count("exact: nothing approximated or dropped") == 3
     assert "legacy path" not in explain(load_scene(ROOT / "assets/scenes/lights/point.toml"))
