@@ -40,11 +40,11 @@ class Shot:
     error: str = ""
 
 
-def rendered(name: str, scene_file, png: Path, scene, draws, keys) -> Shot:
-    """A rendered scene; keys[i] is the VariantKey the renderer used for draws[i]."""
+def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
+    """A rendered scene; labels[i] names what the renderer drew draws[i] with (a shader variant key)."""
     groups: dict = {}
-    for d, k in zip(draws, keys):
-        groups.setdefault(k.label, []).append(d.where)
+    for d, label in zip(draws, labels):
+        groups.setdefault(label, []).append(d.where)
     return Shot(name=name, scene=str(scene_file), png=png.as_posix(),
                 size=(scene.target.width, scene.target.height),
                 shade_modes=tuple(dict.fromkeys(d.render_state.shademode for d in draws)),

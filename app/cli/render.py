@@ -7,8 +7,8 @@ from pathlib import Path
 
 from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
-from .common import (UsageError, add_context_args, add_size_args, check_output_file, make_output_dir,
-                     open_context, scene_inputs, sized, warn, write_output_png)
+from .common import (UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
+                     make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_png)
 
 
 def register(sub) -> None:
@@ -17,6 +17,7 @@ def register(sub) -> None:
     r.add_argument("scene", help="scene file (.toml)")
     r.add_argument("-o", "--output", required=True, help="output PNG")
     add_context_args(r)
+    add_path_arg(r)
     add_size_args(r)
     r.add_argument("--upload", choices=("up", "static"), default="up",
                    help="per-draw upload like DrawIndexedPrimitiveUP (default) or static buffers")
@@ -29,6 +30,7 @@ def register(sub) -> None:
     s.add_argument("scenes", nargs="*", help="scene files (default: assets/scenes/**/*.toml)")
     s.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     add_context_args(s)
+    add_path_arg(s)
     add_size_args(s)
     s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
     s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
@@ -36,7 +38,6 @@ def register(sub) -> None:
 
 
 def cmd_render(args) -> int:
-    from ..gl.renderer import Renderer
     from ..scene import frame_draws, load_scene
 
     out = Path(args.output)
@@ -44,8 +45,8 @@ def cmd_render(args) -> int:
     target = check_output_file(out, scene_inputs(scene))
     draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
     warn(scene, args, draws)
-    ctx = open_context(args)
-    img = Renderer(ctx).render(scene, upload=args.upload, draws=draws)
+    _, renderer = open_renderer(args)
+    img = renderer.render(scene, upload=args.upload, draws=draws)
     write_output_png(target, img)
     print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]})")
     return 0
@@ -68,7 +69,6 @@ def output_name(scene_path: Path, out_dir: Path) -> Path:
 
 def cmd_shots(args) -> int:
     from ..files import PathError, check_output, write_png
-    from ..gl.renderer import Renderer
     from ..scene import SceneError, frame_draws, load_scene
     from . import gallery
 
@@ -99,8 +99,7 @@ def cmd_shots(args) -> int:
             check_output(target, inputs)
         except PathError as e:
             raise UsageError(str(e)) from None
-    ctx = open_context(args)
-    renderer = Renderer(ctx)
+    ctx, renderer = open_renderer(args)
     shots = []
     for i, (path, scene) in enumerate(loaded, 1):
         tag = f"[{i}/{len(files)}]"
@@ -118,7 +117,7 @@ def cmd_shots(args) -> int:
             ms = (time.perf_counter() - t0) * 1e3
             write_png(target, img)
             shots.append(gallery.rendered(name, path, rel, scene, draws,
-                                          [renderer.variant_key(scene, d) for d in draws]))
+                                          [renderer.variant_label(scene, d) for d in draws]))
             print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
             continue
         except (SceneError, PathError) as e:
@@ -133,7 +132,7 @@ def cmd_shots(args) -> int:
     failed = sum(1 for s in shots if s.error)
     info = ctx.info
     note = (f"{info.get('GL_RENDERER', '?')}, OpenGL {info.get('GL_VERSION', '?')}; "
-            f"upload {args.upload}")
+            f"upload {args.upload}; path {getattr(args, 'path', 'glsl')}")
     try:
         gallery.write_gallery(out_dir, shots, note=note)
     except PathError as e:

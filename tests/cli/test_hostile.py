@@ -7,7 +7,6 @@ memory limits, a FIFO, file names that are not UTF-8).
 from __future__ import annotations
 
 import os
-import signal
 import struct
 import subprocess
 import sys
