@@ -5,8 +5,8 @@
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
-# Mesa's EGL + DRI (llvmpipe), OSMesa, and Xvfb for the window tests.
-SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 xvfb xauth
+# Mesa's EGL + DRI (llvmpipe), libOpenGL (PyOpenGL, the legacy path), OSMesa, and Xvfb for the window tests.
+SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6 xvfb xauth
 # Not every Mesa release still ships OSMesa (Mesa 25.1 removed it): that one may be missing.
 OPTIONAL_PACKAGES := libosmesa6
 

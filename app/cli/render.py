@@ -7,8 +7,8 @@ from pathlib import Path
 
 from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
-from .common import (UsageError, add_context_args, add_size_args, check_output_file, make_output_dir,
-                     open_context, scene_inputs, sized, warn, write_output_png)
+from .common import (UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
+                     make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_png)
 
 
 def register(sub) -> None:
@@ -17,6 +17,7 @@ def register(sub) -> None:
     r.add_argument("scene", help="scene file (.toml)")
     r.add_argument("-o", "--output", required=True, help="output PNG")
     add_context_args(r)
+    add_path_arg(r)
     add_size_args(r)
     r.add_argument("--upload", choices=("up", "static"), default="up",
                    help="per-draw upload like DrawIndexedPrimitiveUP (default) or static buffers")
@@ -29,6 +30,7 @@ def register(sub) -> None:
     s.add_argument("scenes", nargs="*", help="scene files (default: assets/scenes/**/*.toml)")
     s.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     add_context_args(s)
+    add_path_arg(s)
     add_size_args(s)
     s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
     s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
@@ -36,7 +38,6 @@ def register(sub) -> None:
 
 
 def cmd_render(args) -> int:
-    from ..gl.renderer import Renderer
     from ..scene import frame_draws, load_scene
 
     out = Path(args.output)
@@ -44,8 +45,8 @@ def cmd_render(args) -> int:
     target = check_output_file(out, scene_inputs(scene))
     draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
     warn(scene, args, draws)
-    ctx = open_context(args)
-    img = Renderer(ctx).render(scene, upload=args.upload, draws=draws)
+    _, renderer = open_renderer(args)
+    img = renderer.render(scene, upload=args.upload, draws=draws)
     write_output_png(target, img)
     print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]})")
     return 0
@@ -68,8 +69,8 @@ def output_name(scene_path: Path, out_dir: Path) -> Path:
 
 def cmd_shots(args) -> int:
     from ..files import PathError, check_output, write_png
-    from ..gl.renderer import Renderer
     from ..scene import SceneError, frame_draws, load_scene
+    from . import gallery
 
     out_dir = Path(args.output)
     files = scene_files(args.scenes)
@@ -92,17 +93,19 @@ def cmd_shots(args) -> int:
             scene = e
         loaded.append((path, scene))
     make_output_dir(out_dir)
-    for path in files:
+    index = out_dir / "index.html"
+    for target in [output_name(path, out_dir) for path in files] + [index]:
         try:
-            check_output(output_name(path, out_dir), inputs)
+            check_output(target, inputs)
         except PathError as e:
             raise UsageError(str(e)) from None
-    ctx = open_context(args)
-    renderer = Renderer(ctx)
-    failed = 0
+    ctx, renderer = open_renderer(args)
+    shots = []
     for i, (path, scene) in enumerate(loaded, 1):
         tag = f"[{i}/{len(files)}]"
         target = output_name(path, out_dir)
+        rel = target.relative_to(out_dir)
+        name = rel.with_suffix("").as_posix()
         try:
             if isinstance(scene, SceneError):
                 raise scene
@@ -113,20 +116,29 @@ def cmd_shots(args) -> int:
             img = renderer.render(scene, upload=args.upload, draws=draws)
             ms = (time.perf_counter() - t0) * 1e3
             write_png(target, img)
+            shots.append(gallery.rendered(name, path, rel, scene, draws,
+                                          [renderer.variant_label(scene, d) for d in draws]))
             print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
-        except SceneError as e:
-            failed += 1
-            print(f"{tag} error: {e}", file=sys.stderr, flush=True)
-        except PathError as e:
-            failed += 1
-            print(f"{tag} error: {e}", file=sys.stderr, flush=True)
+            continue
+        except (SceneError, PathError) as e:
+            error = str(e)
         except OSError as e:
-            failed += 1
-            print(f"{tag} error: {shown(path)}: cannot write output {shown(target)} ({e.strerror})",
-                  file=sys.stderr, flush=True)
+            error = f"{shown(path)}: cannot write output {shown(target)} ({e.strerror})"
         except Exception as e:  # one broken scene must not stop the batch or print a traceback
-            failed += 1
             first = (str(e).strip().splitlines() or [""])[0]
-            print(f"{tag} error: {shown(path)}: {type(e).__name__}: {first}", file=sys.stderr, flush=True)
-    print(f"{len(files) - failed} of {len(files)} scenes rendered to {shown(out_dir)}")
+            error = f"{shown(path)}: {type(e).__name__}: {first}"
+        shots.append(gallery.failed(name, path, error))
+        print(f"{tag} error: {error}", file=sys.stderr, flush=True)
+    failed = sum(1 for s in shots if s.error)
+    info = ctx.info
+    note = (f"{info.get('GL_RENDERER', '?')}, OpenGL {info.get('GL_VERSION', '?')}; "
+            f"upload {args.upload}; path {getattr(args, 'path', 'glsl')}")
+    try:
+        gallery.write_gallery(out_dir, shots, note=note)
+    except PathError as e:
+        raise UsageError(str(e)) from None
+    except OSError as e:
+        raise UsageError(f"{shown(index)}: cannot write the gallery ({e.strerror})") from None
+    print(f"{len(files) - failed} of {len(files)} scenes rendered to {shown(out_dir)}; "
+          f"gallery: {shown(index)}")
     return 1 if failed else 0
