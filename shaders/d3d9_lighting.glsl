@@ -139,6 +139,7 @@ void spot_light(int i, vec3 P, vec3 N, inout Sums s)
     float spot;
     if (rho > cone.x) spot = 1.0;
     else if (rho <= cone.y) spot = 0.0;             // also theta == phi: a hard edge, no 0/0
+    else if (cone.z == 0.0) spot = 1.0;             // x^0 = 1, also at x = 0 (GLSL's pow(0, 0) is undefined)
     else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), cone.z);
     if (spot > 0.0) add_light(i, P, N, L, atten * spot, s);
 }

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .lights import normalize
-from .types import FLT_EPSILON
+from .types import FLT_EPSILON, FLT_MAX
 
 
 def look_at_lh(eye, at, up) -> np.ndarray:
@@ -53,3 +53,26 @@ def normal_matrix(world_view: np.ndarray) -> np.ndarray:
     if not abs(float(np.linalg.det(m))) > FLT_EPSILON * bound:
         return m[:3, :3].copy()
     return np.linalg.inv(m).T[:3, :3]
+
+
+def transform_points(points, matrix) -> np.ndarray:
+    """(N, 3) points through a 4x4 D3DMATRIX as D3D9 transforms a position: the whole 4-vector, then
+    P4.xyz / P4.w (exactly P4.xyz for an affine matrix). A w of 0 gives ±FLT_MAX, kept finite."""
+    m = np.asarray(matrix, np.float64)
+    p4 = np.asarray(points, np.float64).reshape(-1, 3) @ m[:3] + m[3]
+    w = p4[:, 3:]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        p = np.where(w != 0, p4[:, :3] / np.where(w != 0, w, 1.0), np.sign(p4[:, :3]) * FLT_MAX)
+    return np.clip(p, -FLT_MAX, FLT_MAX)
+
+
+def viewport_transform(clip, width: int, height: int) -> np.ndarray:
+    """D3D9's viewport transform of clip positions (N, 4): [x, y, z, rhw] in back-buffer pixels (pixel
+    centres on integers, y down), z = z/w in 0..1, rhw = 1/w, as ProcessVertices writes them into a
+    D3DFVF_XYZRHW buffer. A vertex with w <= 0 has no screen position: its row is NaN."""
+    clip = np.asarray(clip, np.float64).reshape(-1, 4)
+    w = clip[:, 3]
+    ok = w > 0
+    rhw = np.divide(1.0, w, out=np.full(len(w), np.nan), where=ok)
+    return np.stack([(clip[:, 0] * rhw + 1.0) * (width / 2.0), (1.0 - clip[:, 1] * rhw) * (height / 2.0),
+                     clip[:, 2] * rhw, rhw], axis=1)

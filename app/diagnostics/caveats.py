@@ -52,10 +52,8 @@ def used_vertices(draw: Draw) -> np.ndarray:
 
 
 def view_positions(draw: Draw, view: np.ndarray) -> np.ndarray:
-    """(N, 3) float64 view-space positions of the draw's referenced vertices: position·World·View."""
-    wv = draw.world @ view
-    p = used_vertices(draw)["position"].astype(np.float64)
-    return p @ wv[:3, :3] + wv[3, :3]
+    """(N, 3) float64 view-space positions of the draw's referenced vertices, where D3D9 lights them."""
+    return d3d.transform_points(used_vertices(draw)["position"], draw.world @ view)
 
 
 def join(wheres: list) -> str:
@@ -103,7 +101,7 @@ def _scale_factors(m3: np.ndarray) -> np.ndarray:
 def diagnose(scene: Scene, draws: Optional[list] = None) -> list:
     """One line per problem, each naming where, what, why and what to change. Empty for a sound scene."""
     draws = frame_draws(scene) if draws is None else draws
-    lit = [d for d in draws if d.render_state.lighting]
+    lit = [d for d in draws if d.render_state.lighting and not d.fvf.rhw]    # XYZRHW is never lit
     lines: list = []
     lines += _missing_normals(lit)
     lines += _black_material(scene, lit)

@@ -61,7 +61,8 @@ def _term_lines(scene: Scene, g: _Group) -> list:
     if not key.lighting:
         c0 = "vertex diffuse" if d.fvf.diffuse else "white (no diffuse in the format)"
         c1 = "vertex specular" if d.fvf.specular else "0"
-        return [f"    unlit: colour0 = {c0}, colour1 = {c1}"
+        why = "pre-transformed (xyzrhw), never lit whatever lighting says" if d.fvf.rhw else "unlit"
+        return [f"    {why}: colour0 = {c0}, colour1 = {c1}"
                 f"{' (added: specularenable)' if st.specularenable else ' (not added: specularenable off)'}"]
     lights = [s.light for s in scene.enabled_lights]
     Cd, Cs, Ca, Ce = key.sources
@@ -133,9 +134,11 @@ def explain(scene: Scene, path: str = "glsl") -> str:
         idx = (f"{d.index_count} indices (16-bit)" if d.indices is not None
                else "no indices (DrawPrimitiveUP)")
         st = d.render_state
+        lighting = ("pre-transformed (no World, View, Projection or lights)" if d.fvf.rhw else
+                    f"lighting {'on' if st.lighting else 'off'}")
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
                    f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
-                   f"{st.shademode}, lighting {'on' if st.lighting else 'off'}"
+                   f"{st.shademode}, {lighting}"
                    f"{f'; variant #{gid + 1}' if path == 'glsl' else ''}")
     out += _light_lines(scene)
     if path == "legacy":

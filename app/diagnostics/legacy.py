@@ -15,7 +15,7 @@ import numpy as np
 from .. import d3d
 from ..gl.legacy import GL_NAMES, MAX_SHININESS, gl_lights, legacy_draw
 from ..scene import Draw, Scene
-from .caveats import SOURCE_NAMES, fmt, fmt_vec, rgb_zero, view_positions
+from .caveats import SOURCE_NAMES, fmt, fmt_vec, rgb_zero, used_vertices, view_positions
 
 SOURCE_STATES = {"diffuse": "diffusematerialsource", "ambient": "ambientmaterialsource",
                  "emissive": "emissivematerialsource", "specular": "specularmaterialsource"}
@@ -40,6 +40,14 @@ def _specular_live(scene: Scene, draw: Draw) -> bool:
 def losses(scene: Scene, draw: Draw) -> list:
     """Each D3D9 state of this draw that the legacy path approximates or drops, where it shows."""
     st = draw.render_state
+    if draw.fvf.rhw:                   # never lit; what is lost is 1/w, where it varies
+        rhw = used_vertices(draw)["position"][:, 3]
+        if rhw.min() == rhw.max():
+            return []
+        return [Loss("drops", "rhw (D3DFVF_XYZRHW)", f"glOrtho over the back buffer's pixels takes x, y, z with "
+                                                     f"w = 1, and rhw here runs {fmt(rhw.min())}..{fmt(rhw.max())}: "
+                                                     "colours interpolate linearly on screen, not "
+                                                     "perspective-correctly")]
     if not st.lighting:
         return []                      # unlit: vertex colours and the colour sum, exactly
     out = []

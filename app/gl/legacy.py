@@ -173,7 +173,7 @@ class LegacyDraw:
 
 def legacy_draw(scene: Scene, draw: Draw) -> LegacyDraw:
     st, m, fvf = draw.render_state, scene.material, draw.fvf
-    lit = st.lighting
+    lit = st.lighting and not fvf.rhw           # D3DFVF_XYZRHW is never lit
     color = color_material(st, fvf) if lit else ColorMaterial(None, None, (), ())
     return LegacyDraw(
         lighting=lit, shade=GL_FLAT if st.shademode == "flat" else GL_SMOOTH,
@@ -187,19 +187,35 @@ def legacy_draw(scene: Scene, draw: Draw) -> LegacyDraw:
 
 
 def modelview(draw: Draw, scene: Scene) -> np.ndarray:
-    """GL_MODELVIEW as glLoadMatrixf reads it: World·View·EYE_FLIP, row-major D3D = GL's column-major."""
+    """GL_MODELVIEW as glLoadMatrixf reads it: World·View·EYE_FLIP, row-major D3D = GL's column-major;
+    the identity for pre-transformed vertices."""
+    if draw.fvf.rhw:
+        return np.identity(4, dtype="f4")
     return np.ascontiguousarray(draw.world @ scene.view @ EYE_FLIP, dtype="f4")
 
 
-def projection(scene: Scene) -> np.ndarray:
+def _to_gl(scene: Scene) -> np.ndarray:
+    """d3d9.vert's last step as a matrix on the right of D3D's row vectors: x + w/W, -y + w/H (y
+    mirrored, half a pixel shifted), 2z - w."""
+    w, h = scene.target.width, scene.target.height
+    return np.array([[1.0, 0.0, 0.0, 0.0],
+                     [0.0, -1.0, 0.0, 0.0],
+                     [0.0, 0.0, 2.0, 0.0],
+                     [1.0 / w, 1.0 / h, -1.0, 1.0]])
+
+
+def projection(scene: Scene, draw: Draw = None) -> np.ndarray:
     """GL_PROJECTION as glLoadMatrixf reads it: EYE_FLIP·Projection, then D3D clip space to GL's.
 
-    The last step is d3d9.vert's, as a matrix on the right of D3D's row vectors: x + w/W, -y + w/H
-    (y mirrored, half a pixel shifted), 2z - w.
+    For a D3DFVF_XYZRHW draw, what a porter loads instead: an orthographic map of the back buffer's
+    pixels (glOrtho), so x, y, z go straight through. GL's vertex array then takes w = 1: rhw, and with
+    it perspective-correct interpolation, is dropped.
     """
-    w, h = scene.target.width, scene.target.height
-    to_gl = np.array([[1.0, 0.0, 0.0, 0.0],
-                      [0.0, -1.0, 0.0, 0.0],
-                      [0.0, 0.0, 2.0, 0.0],
-                      [1.0 / w, 1.0 / h, -1.0, 1.0]])
-    return np.ascontiguousarray(EYE_FLIP @ scene.projection @ to_gl, dtype="f4")
+    if draw is not None and draw.fvf.rhw:
+        w, h = scene.target.width, scene.target.height
+        pixels = np.array([[2.0 / w, 0.0, 0.0, 0.0],
+                           [0.0, -2.0 / h, 0.0, 0.0],
+                           [0.0, 0.0, 1.0, 0.0],
+                           [-1.0, 1.0, 0.0, 1.0]])
+        return np.ascontiguousarray(pixels @ _to_gl(scene), dtype="f4")
+    return np.ascontiguousarray(EYE_FLIP @ scene.projection @ _to_gl(scene), dtype="f4")

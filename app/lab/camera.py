@@ -155,10 +155,11 @@ def scene_corners(scene: Scene) -> Optional[np.ndarray]:
         if isinstance(it, Block):
             o, span = np.asarray(it.origin, np.float64), it.cells * it.cell_width
             pts = _corners(o + (0.0, heights[0], 0.0), o + (span, heights[1], span))
+        elif it.fvf.rhw:
+            continue                        # pre-transformed: screen space, not in the world
         else:
-            pts = it.vertices["position"].astype(np.float64)
-        p = np.c_[pts, np.ones(len(pts))] @ it.world
-        p = p[:, :3] / np.where(p[:, 3:] == 0, 1.0, p[:, 3:])
+            pts = it.vertices["position"]
+        p = d3d.transform_points(pts, it.world)
         lo, hi = np.minimum(lo, p.min(axis=0)), np.maximum(hi, p.max(axis=0))
     if not np.all(np.isfinite(lo)) or not np.all(np.isfinite(hi)):
         return None

@@ -122,8 +122,8 @@ def d3d9_vertex(scene, draw, i):
     Ga = d3d.d3dcolor_to_rgba([st.ambient])[0][:3]
     rgb = Ce[:3] + lmul(Ca[:3], Ga) + lmul(Ca[:3], A) + lmul(Cd[:3], D)
     col0 = np.append(sat(rgb), sat(Cd[3]))
-    if st.specularenable:
-        col1 = sat(lmul(Cs, S))
+    if st.specularenable:       # colour1.a is Cs.a: the lights' Specular.a plays no part
+        col1 = np.append(sat(lmul(Cs[:3], S[:3])), sat(Cs[3]))
     else:
         col1 = c2 if c2 is not None else np.zeros(4)
     return col0, col1
@@ -275,12 +275,12 @@ def test_special_vertices(renderer, loaded):
 
     # light exactly at the vertex: ambient saturates where Ca·La > 0, the rest keeps Ce + Ca·Ga; no diffuse
     c0, c1 = vertex("light_at_vertex", (0.0, 0.0, 10.0))
-    assert np.allclose(c0, [1.0, 0.1 + 0x18 / 255, 1.0, 1.0], atol=1e-6) and np.all(c1 == 0)
+    assert np.allclose(c0, [1.0, 0.1 + 0x18 / 255, 1.0, 1.0], atol=1e-6) and np.all(c1[:3] == 0)
     # H = 0 on the view axis (LOCALVIEWER TRUE) and everywhere with LOCALVIEWER FALSE: no specular
     c0, c1 = vertex("halfway_zero", (0.0, 0.0, 10.0), 1)
-    assert np.all(c1 == 0) and np.allclose(c0[:3], 0x10 / 255 + 0.5 * 0.6 * 0.8, atol=1e-6)
+    assert np.all(c1[:3] == 0) and np.allclose(c0[:3], 0x10 / 255 + 0.5 * 0.6 * 0.8, atol=1e-6)
     s = loaded["halfway_zero"]
-    assert np.all(renderer.vertex_colors(s, frame_draws(s)[0])[1] == 0)
+    assert np.all(renderer.vertex_colors(s, frame_draws(s)[0])[1][:, :3] == 0)
     assert np.any(renderer.vertex_colors(s, frame_draws(s)[1])[1][:, :3] > 0)       # off the axis: defined
     # exactly at Range: lit with the full attenuation; just past it: nothing
     at = 1.0 / (0.5 + 0.1 * 5.0)

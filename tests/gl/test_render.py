@@ -220,9 +220,10 @@ def test_shots_refuses_two_scenes_with_one_output(tmp_path):
     assert not (tmp_path / "out").exists()      # refused before anything, the folder included
 
 
-def test_colour1_is_cs_times_s_alpha_included(egl):
-    """colour1 = Cs·S with S's alpha too (spec): Cs.a 0.5 times Ls.a 0.8 at N·H = 1 is 0.4. The alpha
-    never reaches a pixel, but the read-back API gives the spec's whole colour."""
+def test_colour1_alpha_is_the_specular_source_alpha(egl):
+    """colour1.rgb = Cs.rgb·S.rgb and colour1.a = Cs.a (spec, as Windows' ProcessVertices shows): Cs.a
+    0.5 whatever the light's Specular.a 0.8 (Cs·S would give 0.4). The alpha never reaches a pixel, but
+    the read-back and `process` give D3D9's whole colour."""
     sc = {"render_state": {"specularenable": True, "localviewer": False},
           "material": {"specular": [1.0, 1.0, 1.0, 0.5], "power": 1.0},
           "light": [{"type": "directional", "specular": [1.0, 0.5, 0.5, 0.8], "direction": [0.0, 0.0, 1.0]}],
@@ -230,4 +231,4 @@ def test_colour1_is_cs_times_s_alpha_included(egl):
                     "normals": [[0.0, 0.0, -1.0]] * 3}]}
     s = parse_scene(sc, "c1.toml")
     _, c1 = Renderer(egl).vertex_colors(s, s.items[0])
-    np.testing.assert_allclose(c1, [[1.0, 0.5, 0.5, 0.4]] * 3, atol=1e-6)
+    np.testing.assert_allclose(c1, [[1.0, 0.5, 0.5, 0.5]] * 3, atol=1e-6)

@@ -315,4 +315,4 @@ def test_light_exactly_at_a_vertex_with_attenuation0_zero_never_gives_nan():
                  ambient=(0.1, 0.0, 0.05, 1.0), specular=(1.0, 1.0, 1.0, 1.0))
     c0, c1 = lit([light], mat, specularenable=True)
     np.testing.assert_allclose(c0, [1.0, 0.1, 1.0, 1.0])
-    np.testing.assert_allclose(c1, [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(c1, [0.0, 0.0, 0.0, 1.0])      # colour1.a is Cs.a
