@@ -15,6 +15,11 @@ SHADES = ("flat", "gouraud", "perpixel", "perpixel+normalize")
 # "perpixel+normalize" is perpixel with D3DRS_NORMALIZENORMALS TRUE: the interpolated normal is shortened
 # between vertices, and without renormalising, (N.H)^Power loses the highlights.
 VARIANT_SHADES = ("flat", "gouraud", "perpixel")
+# GL's fixed function lights per vertex only (GL_FLAT, GL_SMOOTH): the legacy path draws perpixel as
+# gouraud, the legacy gouraud frame again, so perpixel gets no legacy row (LEGACY_PERPIXEL_NOTE says so).
+LEGACY_SHADES = ("flat", "gouraud")
+LEGACY_PERPIXEL_NOTE = ("perpixel has no legacy row: GL's fixed function lights per vertex only, so the "
+                        "legacy path draws perpixel as gouraud (GL_SMOOTH), the legacy gouraud frame")
 COMPARE_CELLS = 32                # where the uber shader and the NumPy reference meet the specialised frame
 UPLOAD_CELLS = (32, 64)           # densities at which per-draw upload and the block work are timed
 BLOCK_SIZE = 1024.0               # world units per block side: cell_width = BLOCK_SIZE / cells
@@ -72,20 +77,28 @@ def base_scene(width: int, height: int) -> Scene:
 @dataclass(frozen=True)
 class FrameConfig:
     """One timed frame: the lab terrain at `cells` and `shade` with its pre-built draws, drawn through
-    `upload` ("static" buffers or per-draw "up") with the specialised or the `uber` shader."""
-    key: str                      # "density/gouraud/32", "uber/gouraud/32", "up/gouraud/32"
+    `upload` ("static" buffers or per-draw "up") with the specialised or the `uber` shader, or (`path`
+    "legacy") by GL's fixed function, which uploads per draw only."""
+    key: str                      # "density/gouraud/32", "uber/gouraud/32", "up/gouraud/32", "legacy/gouraud/32"
     name: str                     # the row's name in the table and the plot
-    group: str                    # "density", "variants" or "upload"
+    group: str                    # "density", "variants", "upload" or "legacy"
     cells: int
     shade: str
     scene: Scene
     draws: tuple
     upload: str = "static"
     uber: bool = False
+    path: str = "glsl"            # which renderer draws it: "glsl" (Renderer) or "legacy" (LegacyRenderer)
 
     @property
     def triangles(self) -> int:
         return sum(d.triangle_count for d in self.draws)
+
+    @property
+    def how(self) -> dict:
+        """The keyword arguments of its renderer's draw_frame and render."""
+        how = {"upload": self.upload, "draws": self.draws}
+        return how if self.path == "legacy" else {**how, "uber": self.uber}
 
 
 def density_key(shade: str, cells: int) -> str:
@@ -93,10 +106,11 @@ def density_key(shade: str, cells: int) -> str:
     return f"density/{shade}/{cells}"
 
 
-def frame_configs(base: Scene) -> dict:
+def frame_configs(base: Scene, legacy: bool = True) -> dict:
     """Every frame configuration, keyed and ordered as the rows: density (each shade at 8..64 cells),
-    the uber shader at COMPARE_CELLS, per-draw upload of gouraud at UPLOAD_CELLS. Each (cells, shade)
-    scene and its draws are built once and shared, so every frame times drawing alone."""
+    the uber shader at COMPARE_CELLS, per-draw upload of gouraud at UPLOAD_CELLS and, with `legacy`,
+    GL's fixed function at each of LEGACY_SHADES and 8..64 cells. Each (cells, shade) scene and its
+    draws are built once and shared by both paths, so every frame times drawing alone."""
     built = {}
 
     def frame(key, name, group, cells, shade, **how) -> FrameConfig:
@@ -112,6 +126,9 @@ def frame_configs(base: Scene) -> dict:
                       COMPARE_CELLS, shade, uber=True) for shade in VARIANT_SHADES]
     configs += [frame(f"up/gouraud/{cells}", f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
                 for cells in UPLOAD_CELLS]
+    if legacy:
+        configs += [frame(f"legacy/{shade}/{cells}", f"legacy {shade} {cells}", "legacy", cells, shade,
+                          upload="up", path="legacy") for shade in LEGACY_SHADES for cells in DENSITIES]
     return {c.key: c for c in configs}
 
 

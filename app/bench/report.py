@@ -23,6 +23,9 @@ def _note(r: dict) -> str:
     if r["group"] == "reference":
         return (f"reference/GL {r['ratio_to_gl']:.0f}x, max diff vs GL {r['max_diff_vs_gl']}, "
                 f"{100 * r['within_1lsb_vs_gl']:.3f}% within 1 LSB")
+    if r["group"] == "legacy":
+        return (f"legacy/GLSL {r['ratio_to_glsl']:.2f}x (per-draw upload against static), max diff vs GLSL "
+                f"{r['max_diff_vs_glsl']}, {100 * r['within_1lsb_vs_glsl']:.1f}% within 1 LSB")
     if r["group"] == "density":
         return f"{r['triangles']} triangles"
     if r["kind"] == "cpu":
@@ -60,7 +63,17 @@ def markdown(report: dict) -> str:
     lines += ["", f"Ground truth: {gt['pixels']} pixels hit the analytic height field "
                   f"({gt['unresolved']} unresolved grazing rays left out), computed in {gt['seconds']:.2f} s.",
               "Density and variant frames use static buffers; the upload group compares them with "
-              "per-draw upload (DrawIndexedPrimitiveUP style).", ""]
+              "per-draw upload (DrawIndexedPrimitiveUP style)."]
+    legacy = report.get("legacy")
+    if legacy:
+        if legacy["included"]:
+            lines.append(f"Legacy: GL's own fixed-function lighting (the naive glLight port) on "
+                         f"{legacy['gl_renderer']}, a compatibility-profile context of its own, timed interleaved "
+                         "with the GLSL frames; it uploads per draw (its only path) and is compared with the GLSL "
+                         f"density frame at the same cells and shade; {legacy['note']}.")
+        else:
+            lines.append(legacy["note"] + ".")
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -77,7 +90,12 @@ GROUP_STYLE = {
     "variants": {"marker": "s", "filled": False, "offset": (0, 6), "ha": "center", "va": "bottom"},
     "upload": {"marker": "^", "filled": False, "offset": (0, -6), "ha": "center", "va": "top"},
     "reference": {"marker": "D", "filled": False, "offset": (6, 0), "ha": "left", "va": "center"},
+    "legacy": {"marker": "X", "filled": True, "offset": (7, 0), "ha": "left", "va": "center"},
 }
+# The legacy group (GL's fixed function) is one colour whatever the shade, its own dotted line per shade
+# through its densities: it is a different renderer, not another point on a GLSL shade's line.
+LEGACY_COLOR = "#1a1a1a"
+LEGACY_LABEL = "legacy GL fixed function (glLight port): flat, gouraud 8-64 cells"
 RIGHT_LABELS = {"offset": (6, 0), "ha": "left"}
 LABEL_ROOM = 3.0                  # the x axis reaches at least this factor past the slowest point
 LABEL_RIGHT_SHADES = ("perpixel",)
@@ -158,9 +176,17 @@ def plot(report: dict, width: int = 1100, height: int = 720):
         st = GROUP_STYLE[group]
         handles.append(Line2D([], [], linestyle="none", marker=st["marker"], markerfacecolor="none",
                               markeredgecolor=OTHER_COLOR, label=label))
+    legacy = [r for r in pts if r["group"] == "legacy"]
+    for shade in sorted({r["shade"] for r in legacy}, key=SHADES.index):
+        line = sorted((r for r in legacy if r["shade"] == shade), key=lambda r: r["cells"])
+        ax.plot([r["ms"] for r in line], [r["mean_err"] for r in line], color=LEGACY_COLOR, linestyle=":",
+                linewidth=1.2, zorder=2, label=f"legacy {shade}: 8-64 cells per block")
+    if legacy:
+        handles.append(Line2D([], [], color=LEGACY_COLOR, linestyle=":", marker=GROUP_STYLE["legacy"]["marker"],
+                              label=LEGACY_LABEL))
     for r in pts:
         st = GROUP_STYLE.get(r["group"], GROUP_STYLE["reference"])
-        color = SHADE_COLORS.get(r.get("shade"), OTHER_COLOR)
+        color = LEGACY_COLOR if r["group"] == "legacy" else SHADE_COLORS.get(r.get("shade"), OTHER_COLOR)
         ax.plot([r["ms"]], [r["mean_err"]], linestyle="none", marker=st["marker"], markersize=6, zorder=3,
                 color=color, markerfacecolor=color if st["filled"] else "white", markeredgewidth=1.5,
                 gid=r["name"])

@@ -23,13 +23,17 @@ stays 2048x2048, under flat, gouraud, perpixel and perpixel with NORMALIZENORMAL
 shader against the specialised ones), upload (DrawIndexedPrimitiveUP-style per-draw upload against
 static buffers; block generation and one block's upload alone, kind "cpu", no image and null errors),
 reference (app.reference's NumPy renderer against GL at 32 cells; its time includes its own block
-generation). Density, variant and reference-comparison frames use static buffers and
-pre-built draws, so their times are the frame alone.
+generation), legacy (GL's own fixed-function lighting, app.gl.legacy_renderer: the naive glLight port,
+flat and gouraud at 8..64 cells, on a compatibility-profile context of its own, timed interleaved with
+the GLSL frames and compared with the GLSL density frame at the same cells and shade; it uploads per
+draw, its only path; left out, with a note, where no such context can be made). Density, variant and
+reference-comparison frames use static buffers and pre-built draws, so their times are the frame alone.
 
-The run, step by step (run_bench): build the configurations (configs.frame_configs, block_work), the
-ground truth (truth_of), time everything (time_everything), render every frame configuration once untimed
-(render_images), turn times and images into rows group by group (floor_row, density_rows, paired_rows
-for variants and upload, block_rows, reference_rows), then add the summary (convergence).
+The run, step by step (run_bench): open the legacy renderer if it can be (open_legacy), build the
+configurations (configs.frame_configs, block_work), the ground truth (truth_of), time everything
+(time_everything), render every frame configuration once untimed (render_images), turn times and images
+into rows group by group (floor_row, density_rows, paired_rows for variants and upload, block_rows,
+reference_rows, legacy_rows), then add the summary (convergence).
 """
 from __future__ import annotations
 
@@ -38,32 +42,45 @@ from dataclasses import dataclass
 from functools import partial
 
 from .. import reference
-from ..gl.contexts import make_current, renderer_name
+from ..gl.contexts import ContextError, create_compat_context, make_current, renderer_name
 from ..gl.renderer import Renderer
-from .configs import (COMPARE_CELLS, DENSITIES, SHADES, Settings, base_scene, block_work, density_key,
-                      frame_configs, lab_scene)
+from .configs import (COMPARE_CELLS, DENSITIES, LEGACY_PERPIXEL_NOTE, SHADES, Settings, base_scene, block_work,
+                      density_key, frame_configs, lab_scene)
 from .metrics import PSNR_CAP, agreement, error_stats
 from .timing import Floor, Timed, cpu_run, frame_run, machine_description, measure, time_calls, upload_run
 from .truth import ground_truth
 
 
-def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
-    """Measure everything; returns the report (the JSON object without file paths)."""
+def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "auto", device: str = "auto") -> dict:
+    """Measure everything; returns the report (the JSON object without file paths). `backend` and
+    `device` are the command line's: where the legacy group's compatibility-profile context is made."""
     t_start = time.perf_counter()
+    legacy, legacy_note = open_legacy(backend, device)
+    if legacy is None:
+        log(legacy_note)
+    legacy_gl = None if legacy is None else renderer_name(legacy.ctx)
     make_current(ctx)        # before Renderer(ctx): it sets the provoking vertex on the current context
     size = (settings.width, settings.height)
     base = base_scene(*size)
-    frames, blocks = frame_configs(base), block_work(base)
+    frames, blocks = frame_configs(base, legacy=legacy is not None), block_work(base)
     truth = truth_of(base, log)
     renderer, floor = Renderer(ctx), Floor(ctx, size)
+    paths = {"glsl": (ctx, renderer)}
+    if legacy is not None:
+        paths["legacy"] = (legacy.ctx, legacy)
     try:
-        timed = time_everything(ctx, renderer, floor, frames, blocks, settings, log)
-        m = Measured(frames, timed, render_images(ctx, renderer, frames), truth, timed["floor"].ms)
+        timed = time_everything(ctx, paths, floor, frames, blocks, settings, log)
+        m = Measured(frames, timed, render_images(paths, frames), truth, timed["floor"].ms)
         results = [floor_row(m, floor.image()), *density_rows(m), *paired_rows(m, "variants", "specialised"),
-                   *paired_rows(m, "upload", "static"), *block_rows(m, blocks), *reference_rows(m, settings, log)]
+                   *paired_rows(m, "upload", "static"), *block_rows(m, blocks), *reference_rows(m, settings, log),
+                   *legacy_rows(m)]
     finally:
         renderer.release()
         floor.release()
+        if legacy is not None:
+            legacy.release()
+            legacy.ctx.release()
+            make_current(ctx)
     gl, machine = renderer_name(ctx), machine_description()
     return {
         "renderer": f"{gl} on {machine['cpu']}, {machine['nproc']} CPUs",
@@ -77,9 +94,29 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None) -> dict:
         "ground_truth": {"pixels": int(truth["covered"].sum()), "unresolved": truth["unresolved"],
                          "seconds": truth["seconds"]},
         "convergence": convergence(results),
+        "legacy": {"included": legacy is not None, "gl_renderer": legacy_gl,
+                   "note": legacy_note},
         "seconds": time.perf_counter() - t_start,
         "results": results,
     }
+
+
+def open_legacy(backend: str, device: str) -> tuple:
+    """(LegacyRenderer on its own compatibility-profile context, note) or (None, why the legacy group is
+    left out). Never raises: a machine without such a context still gets every other group."""
+    left_out = "legacy GL fixed function group left out: "
+    if backend == "osmesa":
+        return None, left_out + "--backend osmesa (the legacy path draws through EGL only)"
+    try:
+        lctx = create_compat_context(device=device)
+    except ContextError as e:
+        return None, left_out + str(e)
+    try:
+        from ..gl.legacy_renderer import LegacyRenderer
+        return LegacyRenderer(lctx), LEGACY_PERPIXEL_NOTE
+    except Exception as e:   # no PyOpenGL (ContextError), or a GL error from PyOpenGL's first calls
+        lctx.release()
+        return None, left_out + (str(e).strip().splitlines() or [type(e).__name__])[0]
 
 
 def truth_of(base, log) -> dict:
@@ -93,12 +130,13 @@ def truth_of(base, log) -> dict:
     return truth
 
 
-def time_everything(ctx, renderer, floor, frames: dict, blocks: list, settings: Settings, log) -> dict:
-    """Timed results by key ("floor", every frame key, "gen/<cells>", "upload/<cells>"). All frames are
+def time_everything(ctx, paths: dict, floor, frames: dict, blocks: list, settings: Settings, log) -> dict:
+    """Timed results by key ("floor", every frame key, "gen/<cells>", "upload/<cells>"). All frames, of
+    both paths (`paths`: "glsl" and, if it could be opened, "legacy", each (context, renderer)), are
     measured in one interleaved pass so machine load hits them alike; the CPU block work in another,
     since it has no frame to finish and would only blur the frames' rounds."""
     timed = {"floor": Timed("floor", floor.run)}
-    timed.update({key: Timed(cfg.name, frame_run(ctx, renderer, cfg)) for key, cfg in frames.items()})
+    timed.update({key: Timed(cfg.name, frame_run(*paths[cfg.path], cfg)) for key, cfg in frames.items()})
     cpu = {}
     for b in blocks:
         cpu[f"gen/{b.cells}"] = Timed(f"block_draw {b.cells}x{b.cells}", cpu_run(b.generate))
@@ -110,12 +148,15 @@ def time_everything(ctx, renderer, floor, frames: dict, blocks: list, settings: 
     return {**timed, **cpu}
 
 
-def render_images(ctx, renderer, frames: dict) -> dict:
+def render_images(paths: dict, frames: dict) -> dict:
     """Every frame configuration's image by key, rendered after (and apart from) the timing, so that
     reading pixels back never lands inside a timed frame."""
-    make_current(ctx)
-    return {key: renderer.render(cfg.scene, upload=cfg.upload, uber=cfg.uber, draws=cfg.draws)
-            for key, cfg in frames.items()}
+    images = {}
+    for key, cfg in frames.items():
+        ctx, renderer = paths[cfg.path]
+        make_current(ctx)
+        images[key] = renderer.render(cfg.scene, **cfg.how)
+    return images
 
 
 @dataclass
@@ -204,6 +245,24 @@ def reference_rows(m: Measured, settings: Settings, log) -> list:
         rows.append(m.row("reference", t, shade=shade, cells=COMPARE_CELLS, ratio_to_gl=t.ms / gl_ms,
                           gl_ms=gl_ms, max_diff_vs_gl=agree["max_diff"], within_1lsb_vs_gl=agree["within_1lsb"],
                           **m.errors(rimg, rcov)))
+    return rows
+
+
+def legacy_rows(m: Measured) -> list:
+    """GL's fixed function (the naive glLight port) at each shade and density, beside the GLSL density
+    frame at the same cells and shade: its time as a ratio of that frame's, its largest difference from
+    it, and its own error against the truth, so the plot shows where the port sits."""
+    rows = []
+    for k, cfg in m.frames.items():
+        if cfg.group != "legacy":
+            continue
+        glsl = density_key(cfg.shade, cfg.cells)
+        img, glsl_img = m.images[k], m.images[glsl]
+        agree = agreement(img, glsl_img, (img[..., 3] == 255) | (glsl_img[..., 3] == 255))
+        rows.append(m.row("legacy", m.timed[k], shade=cfg.shade, cells=cfg.cells, triangles=cfg.triangles,
+                          upload=cfg.upload, ratio_to_glsl=m.timed[k].ms / m.timed[glsl].ms,
+                          glsl_ms=m.timed[glsl].ms, max_diff_vs_glsl=agree["max_diff"],
+                          within_1lsb_vs_glsl=agree["within_1lsb"], **m.errors(img)))
     return rows
 
 

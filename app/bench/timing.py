@@ -64,11 +64,12 @@ def time_calls(key: str, fn: Callable, runs: int) -> tuple:
 
 
 def frame_run(ctx, renderer, cfg) -> Callable[[], float]:
-    """One frame of configuration `cfg` (configs.FrameConfig) with its pre-built draws, waited for; the
-    run returns when CPU submission ended, so the report can split submit time from GPU time."""
+    """One frame of configuration `cfg` (configs.FrameConfig) with its pre-built draws, drawn by
+    `renderer` (the GLSL or the legacy one, each on its own context `ctx`) and waited for; the run
+    returns when CPU submission ended, so the report can split submit time from GPU time."""
     def run() -> float:
         make_current(ctx)
-        renderer.draw_frame(cfg.scene, upload=cfg.upload, uber=cfg.uber, draws=cfg.draws)
+        renderer.draw_frame(cfg.scene, **cfg.how)
         t = time.perf_counter()
         finish(ctx)
         return t

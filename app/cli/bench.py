@@ -30,7 +30,7 @@ def cmd_bench(args) -> int:
     from ..bench.report import markdown, write_outputs
     from ..bench.run import run_bench
 
-    report = run_bench(ctx, settings, log=lambda m: _status(args, m))
+    report = run_bench(ctx, settings, log=lambda m: _status(args, m), backend=args.backend, device=args.device)
     report = write_outputs(report, out_dir)
     if args.json:
         sys.stdout.write(json.dumps(report, allow_nan=False) + "\n")
@@ -43,7 +43,9 @@ def cmd_bench(args) -> int:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "bench", help="frame time against lighting error on this machine",
-        description="Time grid densities, shader variants, upload paths and the NumPy reference against "
+        description="Time grid densities, shader variants, upload paths, the NumPy reference and GL's own "
+                    "fixed-function lighting (the legacy glLight port, where a compatibility-profile context "
+                    "can be made) against "
                     "a clear-and-fill floor, measure each one's error against a float64 per-pixel ground "
                     "truth, and write a plot (bench.png), a Markdown table (bench.md) and JSON (bench.json).")
     p.add_argument("--quick", action="store_true", help="320x240 and few frames (well under a minute)")

@@ -3,6 +3,7 @@ vertices give better lighting (a real property of the measured errors). No timin
 are only required to be finite and positive."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -121,6 +122,69 @@ def test_variants_and_upload_paths_render_the_same_image(report):
     assert {"block_draw 32x32", "block_draw 64x64"} <= cpu
 
 
+def test_legacy_group_has_time_and_error_for_each_row(report):
+    """Every legacy row is timed and measured against the truth, beside the GLSL frame it ports. Catches
+    legacy configurations dropped or not timed, a ratio taken against another row than the GLSL
+    density frame at the same cells and shade, and a perpixel row faked from the gouraud frame."""
+    rows = legacy_rows(report)
+    assert {r["name"] for r in rows} == LEGACY
+    assert "perpixel" in report["legacy"]["note"] and "gouraud" in report["legacy"]["note"]
+    assert "Compatibility" in report["legacy"]["gl_renderer"]
+    for r in rows:
+        (glsl,) = _results(report, "density", shade=r["shade"], cells=r["cells"])
+        assert r["kind"] == "frame" and r["upload"] == "up" and r["samples"] == report["frames"]["timed"]
+        assert math.isfinite(r["ms"]) and r["ms"] > 0, r
+        for key in ("mean_err", "p99_err", "max_err", "psnr"):
+            assert r[key] is not None and math.isfinite(r[key]), (r["name"], key)
+        assert r["ratio_to_glsl"] == pytest.approx(r["ms"] / glsl["ms"])
+        assert r["glsl_ms"] == pytest.approx(glsl["ms"])
+        assert r["triangles"] == glsl["triangles"]
+        # the port carries matrices, y mirror, half-pixel shift and culling over: the same pixels covered
+        assert abs(r["pixels"] - glsl["pixels"]) <= max(2, 1e-4 * glsl["pixels"]), (r, glsl)
+
+
+def test_legacy_loses_range_and_cone_on_the_lab_terrain(report):
+    """The lab terrain's lamp has a Range and its spot an inner cone, neither of which glLight can say:
+    the legacy frames differ from the GLSL ones by far more than an LSB, and are further from the truth.
+    The loss does not shrink with the mesh, so at 64 cells gouraud's error is several times GLSL's. Catches
+    the legacy rows measured on the GLSL images (paths or keys mixed up: max diff 0, equal errors)."""
+    rows = {(r["shade"], r["cells"]): r for r in legacy_rows(report)}
+    for (shade, cells), r in rows.items():
+        (glsl,) = _results(report, "density", shade=shade, cells=cells)
+        assert r["max_diff_vs_glsl"] >= 32, r        # the Range cut alone is a step of tens of levels
+        assert r["within_1lsb_vs_glsl"] < 0.99, r
+        if shade == "gouraud" or cells >= 32:     # flat at 8 and 16 cells: the mesh's error hides it
+            assert r["mean_err"] > glsl["mean_err"], (r, glsl)
+    (glsl64,) = _results(report, "density", shade="gouraud", cells=64)
+    assert rows["gouraud", 64]["mean_err"] > 2 * glsl64["mean_err"]
+
+
+def test_a_missing_compat_context_leaves_the_legacy_group_out_with_a_note(gl_context, monkeypatch):
+    """Where no compatibility-profile context can be made, every other group is still measured and the
+    report and the log say why the legacy group is missing. Catches a bench that fails (or drops the
+    group silently) on a driver with core contexts only."""
+    from app.bench import run
+    from app.bench.configs import QUICK
+    from app.bench.report import markdown
+    from app.gl.contexts import ContextError
+
+    def no_compat(device="auto"):
+        raise ContextError("EGL: this driver makes no OpenGL 3.3 compatibility-profile context")
+    monkeypatch.setattr(run, "create_compat_context", no_compat)
+    logged = []
+    settings = dataclasses.replace(QUICK, width=64, height=48, warmup=1, rounds=1, frames=1,
+                                   reference_shades=("flat",))
+    report = run.run_bench(gl_context, settings, log=logged.append, device="software")
+    note = "legacy GL fixed function group left out: EGL: this driver makes no OpenGL 3.3 compatibility-profile context"
+    assert report["legacy"] == {"included": False, "gl_renderer": None, "note": note}
+    assert note in logged
+    assert not _results(report, "legacy")
+    assert {"floor", "density", "variants", "upload", "reference"} <= {r["group"] for r in report["results"]}
+    assert note + "." in markdown(report).splitlines()
+    osmesa = run.open_legacy("osmesa", "auto")
+    assert osmesa[0] is None and "--backend osmesa" in osmesa[1]
+
+
 def test_files_written_and_parse(bench_run, report):
     out, _ = bench_run
     from PIL import Image
@@ -150,6 +214,19 @@ PLOTTED = ({f"{shade} {cells}" for shade in SHADES for cells in (8, 16, 32, 64)}
            | {f"uber {shade} 32" for shade in ("flat", "gouraud", "perpixel")}
            | {"up gouraud 32", "up gouraud 64"}
            | {f"reference {shade} 32" for shade in ("flat", "gouraud", "perpixel")})
+# GL's fixed function (the legacy group): flat and gouraud at every density, where a compat context exists.
+LEGACY = {f"legacy {shade} {cells}" for shade in ("flat", "gouraud") for cells in (8, 16, 32, 64)}
+
+
+def plotted_names(report) -> set:
+    return PLOTTED | (LEGACY if report["legacy"]["included"] else set())
+
+
+def legacy_rows(report) -> list:
+    """The legacy group's rows, or a skip that prints why the bench left it out."""
+    if not report["legacy"]["included"]:
+        pytest.skip(report["legacy"]["note"])
+    return _results(report, "legacy")
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +244,7 @@ def test_plot_is_log_log_and_holds_every_point_and_the_floor(figure, report):
     (ax,) = figure.axes
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    for name in PLOTTED:
+    for name in plotted_names(report):
         r = _row(report, name)
         assert x0 < r["ms"] < x1 and y0 < r["mean_err"] < y1, name
     assert x0 < report["floor_ms"] < x1
@@ -183,7 +260,7 @@ def test_every_frame_configuration_has_one_labelled_point(figure, report):
     labels = {}
     for t in ax.texts:
         labels.setdefault(t.get_text(), []).append(t)
-    for name in PLOTTED:
+    for name in plotted_names(report):
         assert len(labels.get(name, [])) == 1, name
         r = _row(report, name)
         assert labels[name][0].xy == pytest.approx((r["ms"], r["mean_err"])), name   # at its own point
@@ -191,7 +268,7 @@ def test_every_frame_configuration_has_one_labelled_point(figure, report):
         assert len(markers) == 1, name
         assert (markers[0].get_xdata()[0], markers[0].get_ydata()[0]) == pytest.approx((r["ms"], r["mean_err"]))
     point_labels = {t.get_text() for t in ax.texts if not t.get_text().startswith("floor")}
-    assert point_labels == PLOTTED
+    assert point_labels == plotted_names(report)
 
 
 def test_density_lines_join_each_shade_in_cell_order(figure, report):
@@ -203,8 +280,31 @@ def test_density_lines_join_each_shade_in_cell_order(figure, report):
         assert list(line.get_xdata()) == pytest.approx([r["ms"] for r in rows]), shade
         assert list(line.get_ydata()) == pytest.approx([r["mean_err"] for r in rows]), shade
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    legacy = ["legacy GL fixed function (glLight port): flat, gouraud 8-64 cells"] if report["legacy"]["included"] else []
     assert legend == [f"{shade}: 8-64 cells per block" for shade in SHADES] + [
-        "uber shader (32 cells)", "per-draw upload (up)", "NumPy reference (32 cells)"]
+        "uber shader (32 cells)", "per-draw upload (up)", "NumPy reference (32 cells)"] + legacy
+
+
+def test_legacy_points_have_their_own_marker_colour_and_lines(figure, report):
+    """The legacy group is drawn as itself: X markers in one colour whatever the shade, a dotted line
+    per shade through its densities in cell order, each point labelled at its point. Catches legacy
+    points drawn in a GLSL shade's style (indistinguishable on the plot) or joined out of order."""
+    rows = legacy_rows(report)
+    from app.bench.report import LEGACY_COLOR
+    from matplotlib.colors import to_hex
+    (ax,) = figure.axes
+    for r in rows:
+        (marker,) = [ln for ln in ax.get_lines() if ln.get_gid() == r["name"]]
+        assert marker.get_marker() == "X" and to_hex(marker.get_color()) == LEGACY_COLOR, r["name"]
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    for shade in ("flat", "gouraud"):
+        line = lines[f"legacy {shade}: 8-64 cells per block"]
+        assert line.get_linestyle() == ":" and to_hex(line.get_color()) == LEGACY_COLOR
+        pts = [_row(report, f"legacy {shade} {cells}") for cells in (8, 16, 32, 64)]
+        assert list(line.get_xdata()) == pytest.approx([r["ms"] for r in pts]), shade
+        assert list(line.get_ydata()) == pytest.approx([r["mean_err"] for r in pts]), shade
+    glsl = {to_hex(ln.get_color()) for ln in ax.get_lines() if ln.get_gid() in PLOTTED}
+    assert LEGACY_COLOR not in glsl
 
 
 def test_floor_is_a_dashed_vertical_line_at_floor_ms(figure, report):
