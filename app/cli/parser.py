@@ -25,7 +25,9 @@ class Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = Parser(prog="python -m app",
+    # The console script `d3d9gl` and `python -m app` are the same program; say the name it was run by.
+    prog = "d3d9gl" if os.path.basename(sys.argv[0] or "") == "d3d9gl" else "python -m app"
+    p = Parser(prog=prog,
                description="Direct3D 9 fixed-function lighting on OpenGL: render scene files, check them "
                            "against a NumPy reference, diff images.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")

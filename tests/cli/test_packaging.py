@@ -126,3 +126,11 @@ def test_installed_d3d9gl_renders_like_the_checkout(installed):
     a, b = read_png(work / "installed.png"), read_png(work / "checkout.png")
     assert a.shape == (480, 640, 4) and (a == b).all()
     assert len(set(map(tuple, a[::16, ::16, :3].reshape(-1, 3)))) > 50     # a lit terrain, not a cleared frame
+
+
+def test_installed_d3d9gl_names_itself_in_help_and_errors(installed):
+    # a wrong `python -m app` in the console script's messages would send users to a command they may not have
+    venv, work = installed
+    p = subprocess.run([str(venv / "bin" / "d3d9gl"), "render"], cwd=work, env=_clean_env(), capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2 and p.stderr.startswith("error: d3d9gl render: "), p.stderr
