@@ -3,10 +3,12 @@
 No GL and no TOML: the scene model, both renderers and the diagnostics share these definitions.
 """
 from .color import d3dcolor_bytes, d3dcolor_to_rgba
-from .d3dx import look_at_lh, normal_matrix, perspective_fov_lh, translation
+from .d3dx import (look_at_lh, normal_matrix, perspective_fov_lh, rotation_x, rotation_y, rotation_z,
+                   scaling, translation)
 from .lights import ViewLight, normalize, to_view, view_lights
 from .types import *  # noqa: F401,F403  (the constants and types, named as in d3d9types.h)
 from .types import __all__ as _types_all
 
 __all__ = ["d3dcolor_bytes", "d3dcolor_to_rgba", "look_at_lh", "normal_matrix", "perspective_fov_lh",
-           "translation", "ViewLight", "normalize", "to_view", "view_lights", *_types_all]
+           "rotation_x", "rotation_y", "rotation_z", "scaling", "translation", "ViewLight", "normalize",
+           "to_view", "view_lights", *_types_all]

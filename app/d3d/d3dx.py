@@ -38,6 +38,29 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
     return m
 
 
+def scaling(x: float, y: float, z: float) -> np.ndarray:
+    """D3DXMatrixScaling."""
+    return np.diag([float(x), float(y), float(z), 1.0])
+
+
+def rotation_x(angle: float) -> np.ndarray:
+    """D3DXMatrixRotationX: row vectors, so (0, 1, 0) turns toward +z for a positive angle."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0, 0.0, 0.0], [0.0, c, s, 0.0], [0.0, -s, c, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+def rotation_y(angle: float) -> np.ndarray:
+    """D3DXMatrixRotationY: (0, 0, 1) turns toward +x for a positive angle."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, -s, 0.0], [0.0, 1.0, 0.0, 0.0], [s, 0.0, c, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+def rotation_z(angle: float) -> np.ndarray:
+    """D3DXMatrixRotationZ: (1, 0, 0) turns toward +y for a positive angle."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, s, 0.0, 0.0], [-s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
 def normal_matrix(world_view: np.ndarray) -> np.ndarray:
     """The 3x3 that carries row-vector normals into view space: inverse-transpose of World·View.
 

@@ -205,9 +205,25 @@ class GlfwError(RuntimeError):
     """A glfw error, raised instead of glfw's default warning."""
 
 
+def _unbind_egl() -> None:
+    """Leave no EGL context current on this thread. With one current (a headless context made before),
+    glvnd refuses the GLX make-current inside glfw.create_window (X error BadAccess, and the process
+    exits); once the window exists, switching between the two with make_current works."""
+    name = ctypes.util.find_library("EGL")
+    if not name:
+        return
+    egl = ctypes.CDLL(name)
+    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    display = egl.eglGetCurrentDisplay()
+    if display:
+        egl.eglMakeCurrent(display, None, None, None)
+
+
 def create_window(width: int, height: int, title: str, visible: bool = True):
     """A resizable glfw window with a GL 3.3 core context; returns (window, moderngl.Context)."""
     import glfw
+    _unbind_egl()
 
     def on_error(code, description):
         raise GlfwError(f"glfw error {code:#x}: {description.decode(errors='replace') if isinstance(description, bytes) else description}")

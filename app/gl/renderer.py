@@ -232,20 +232,25 @@ class Renderer:
         fbo.depth_mask = bool(st.zwriteenable)
         self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES[st.fillmode])
 
-    def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> None:
-        """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one)."""
+    def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None,
+                   clear: bool = True) -> None:
+        """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one).
+
+        clear=False draws on top of what `fbo` holds, depth included: the device API draws a frame whose
+        lights, material or View change between draws as several scenes into one back buffer."""
         if upload not in UPLOADS:
             raise ValueError(f"upload must be one of {UPLOADS}, got {upload!r}")
         self.make_current()
-        self._draw_frame(scene, upload, uber, draws, fbo)
+        self._draw_frame(scene, upload, uber, draws, fbo, clear)
 
-    def _draw_frame(self, scene, upload, uber, draws, fbo) -> None:
+    def _draw_frame(self, scene, upload, uber, draws, fbo, clear=True) -> None:
         size = (scene.target.width, scene.target.height)
         fbo = fbo or self._framebuffer(size)
         fbo.use()
         self.ctx.viewport = (0, 0, *size)
-        fbo.depth_mask = True
-        fbo.clear(*d3d.d3dcolor_to_rgba([scene.target.clear])[0], depth=scene.target.clear_z)
+        if clear:
+            fbo.depth_mask = True
+            fbo.clear(*d3d.d3dcolor_to_rgba([scene.target.clear])[0], depth=scene.target.clear_z)
         lights = light_uniforms(scene)
         draws = self._scene_draws(scene, upload) if draws is None else draws
         for draw in draws:

@@ -206,11 +206,16 @@ class Reader:
             a = np.array(v, dtype=np.float64)
         except OverflowError:   # a Python int beyond float64 (not from TOML, whose integers are 64-bit)
             a = np.array([[as_float(x) for x in row] for row in v])
+        self.finite_rows(a, table, key)
+        return a
+
+    def finite_rows(self, a: np.ndarray, table, key, start: int = 0) -> None:
+        """Every entry of the (N, k) array `a` a finite 32-bit float; the first one that is not is named
+        as key[row][column], rows counted from `start` (the device API checks its vertex streams here)."""
         bad = ~np.isfinite(a) | (np.abs(a) > d3d.FLT_MAX)
         if bad.any():
             i, j = np.argwhere(bad)[0]
-            raise self.err(table, f"{key}[{i}][{j}]", f"must be a finite 32-bit float, got {a[i, j]:g}")
-        return a
+            raise self.err(table, f"{key}[{start + i}][{j}]", f"must be a finite 32-bit float, got {a[i, j]:g}")
 
     def int_array(self, t, key, table, lo, hi, what):
         v = t[key]

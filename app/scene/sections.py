@@ -373,3 +373,10 @@ def _heightfield(r: Reader, t: dict) -> HeightFieldSpec:
                        scale=r.number(t, "scale", tb, 255.0),
                        origin=r.vector(t, "origin", tb, 2, (0.0, 0.0)))
     return spec
+
+
+# The rules the device API (app/device) applies to the same D3D9 objects (SetLight, SetMaterial,
+# SetRenderState, Clear, and each draw's transforms and lights in view space): one definition each, so a
+# frame the device accepts is a scene file this loader accepts.
+parse_target, parse_render_state, parse_material, parse_light = _target, _render_state, _material, _light
+check_light_in_view, check_world_view = _check_light_in_view, _check_world_view
