@@ -1,5 +1,11 @@
-"""Shared fixtures: one GL context per session, and golden-image checks (--update-goldens rewrites)."""
+"""Shared fixtures: one GL context per session, golden-image checks (--update-goldens rewrites), and a
+private Xvfb display for the window tests."""
 from __future__ import annotations
+
+import os
+import select
+import shutil
+import subprocess
 
 import pytest
 
@@ -54,3 +60,39 @@ class Golden:
 def golden(renderer, pytestconfig):
     from app.compare.goldens import GoldenStore
     return Golden(renderer, GoldenStore(update=pytestconfig.getoption("--update-goldens")))
+
+
+@pytest.fixture(scope="module")
+def xvfb():
+    """A private Xvfb display: yields the environment for subprocesses that need DISPLAY.
+
+    Xvfb picks a free display number itself and writes it to -displayfd once it accepts clients, so
+    there is no number to guess and no socket to poll (PyVirtualDisplay does the same, in more lines).
+    """
+    from app.resources import ROOT
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        print("SKIP: Xvfb is not installed (Debian package xvfb); the window test needs a display")
+        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
+    read_end, write_end = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(write_end), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                            pass_fds=(write_end,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    os.close(write_end)
+    with os.fdopen(read_end) as ready:
+        number = ready.readline().strip() if select.select([ready], [], [], 20)[0] else ""
+    if not number.isdigit():
+        proc.kill()
+        err = proc.communicate()[1].decode(errors="replace").strip().splitlines()[-3:]
+        pytest.fail(f"Xvfb did not start within 20 s (exit {proc.returncode}): {' / '.join(err)}")
+    env = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",)}
+    env["DISPLAY"] = f":{number}"
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    try:
+        yield env
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()

@@ -1,16 +1,14 @@
 """The lab's window (app/lab/window.py): its screenshot equals `render`, it shows the frame upright,
 glfw's codes become the key table's names, and what the user asks for prints even with -q.
 
-The window tests start their own Xvfb and run `python -m app lab` as a subprocess; they are skipped,
-with the reason printed, where Xvfb is not installed. Key presses reach the real window's callback from
+The window tests start their own Xvfb (the xvfb fixture, tests/conftest.py) and run `python -m app lab`
+as a subprocess; they are skipped, with the reason printed, where Xvfb is not installed. Key presses reach the real window's callback from
 KEY_SCRIPT, which wraps glfw.swap_buffers; no X input tool is needed.
 """
 from __future__ import annotations
 
 import json
 import os
-import select
-import shutil
 import subprocess
 import sys
 
@@ -27,41 +25,6 @@ TERRAIN = LAB / "terrain_gouraud.toml"
 
 def _lab_command() -> list:
     return [sys.executable, "-m", "app", "lab"]
-
-
-@pytest.fixture(scope="module")
-def xvfb():
-    """A private Xvfb display: yields the environment for subprocesses that need DISPLAY.
-
-    Xvfb picks a free display number itself and writes it to -displayfd once it accepts clients, so
-    there is no number to guess and no socket to poll (PyVirtualDisplay does the same, in more lines).
-    """
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        print("SKIP: Xvfb is not installed (Debian package xvfb); the window test needs a display")
-        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
-    read_end, write_end = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(write_end), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            pass_fds=(write_end,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    os.close(write_end)
-    with os.fdopen(read_end) as ready:
-        number = ready.readline().strip() if select.select([ready], [], [], 20)[0] else ""
-    if not number.isdigit():
-        proc.kill()
-        err = proc.communicate()[1].decode(errors="replace").strip().splitlines()[-3:]
-        pytest.fail(f"Xvfb did not start within 20 s (exit {proc.returncode}): {' / '.join(err)}")
-    env = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY",)}
-    env["DISPLAY"] = f":{number}"
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    try:
-        yield env
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 def _headless_env() -> dict:
