@@ -1,0 +1,551 @@
+"""Device: IDirect3DDevice9's fixed-function calls as a thin recorder over the scene model.
+
+Set* calls change the device state (checked by the scene loader's own rules, so a refused call leaves
+the state as it was); each Draw*UP call copies its vertices and indices at the call, together with the
+states, transforms, lights and material in force, as one scene-model Draw; Present() renders the frame
+with the same Renderer as `render`. Consecutive draws that share View, Projection, lights and material
+are one scene; a frame whose lights, material or View change between draws is drawn as several scenes
+into one back buffer (depth kept), so every draw sees what was in force at its call. scene() and
+save_scene() give the last frame as one scene file, which holds one of each.
+"""
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .. import d3d
+from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
+from ..gl.contexts import ContextError, GlfwError, create_context, create_window, gl_proc_address, make_current
+from ..gl.renderer import Renderer
+from ..scene import Draw, Scene, SceneError, Target
+from ..scene.reader import Reader
+from ..scene.sections import (check_light_in_view, check_world_view, parse_light, parse_material,
+                              parse_render_state, parse_target)
+from . import scenefile
+from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
+                        D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
+from .structs import D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
+
+# D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
+LIGHT_KEYS = {f.name: f.name.lower() for f in fields(D3DLIGHT9)}
+MATERIAL_KEYS = {f.name: f.name.lower() for f in fields(D3DMATERIAL9)}
+MAX_DWORD = 0xFFFFFFFF
+GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601
+
+_windows_open = 0                  # glfw is terminated when the last window closes
+
+
+@dataclass(frozen=True, eq=False)
+class FrameState:
+    """What a draw shares with the whole of a scene file: View, Projection, the lights, the material."""
+    view: np.ndarray
+    projection: np.ndarray
+    lights: tuple                  # LightSlot, in index order
+    material: Material
+
+    def same(self, other: "FrameState") -> bool:
+        return self is other or (np.array_equal(self.view, other.view)
+                                 and np.array_equal(self.projection, other.projection)
+                                 and self.lights == other.lights and self.material == other.material)
+
+    def what_differs(self, other: "FrameState") -> str:
+        """'the material' or 'D3DTS_VIEW and the lights': what a scene file could not hold twice."""
+        parts = [name for name, same in (
+            ("D3DTS_VIEW", np.array_equal(self.view, other.view)),
+            ("D3DTS_PROJECTION", np.array_equal(self.projection, other.projection)),
+            ("the lights", self.lights == other.lights), ("the material", self.material == other.material))
+            if not same]
+        return " and ".join(parts)
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    target: Target
+    draws: tuple                   # (Draw, FrameState), in call order
+    state: FrameState              # in force at Present (the frame's, when it has no draws)
+    render_state: RenderState
+    world: np.ndarray
+
+    def scenes(self, path: Path) -> list:
+        """The frame as scenes of consecutive draws that share a FrameState (one for most frames)."""
+        groups = []
+        for draw, state in self.draws:
+            if groups and groups[-1][0].same(state):
+                groups[-1][1].append(draw)
+            else:
+                groups.append((state, [draw]))
+        if not groups:
+            groups = [(self.state, [])]
+        return [Scene(path=path, target=self.target,
+                      world=draws[0].world if draws else self.world, view=s.view, projection=s.projection,
+                      camera=None, render_state=draws[0].render_state if draws else self.render_state,
+                      material=s.material, lights=s.lights, items=tuple(draws), heightfield=None)
+                for s, draws in groups]
+
+
+def _frozen(m: np.ndarray) -> np.ndarray:
+    m = np.array(m, dtype=np.float64)
+    m.flags.writeable = False
+    return m
+
+
+def _plain(v):
+    """A value as TOML would give it to the loader: NumPy scalars and arrays, tuples -> Python values."""
+    if isinstance(v, np.ndarray):
+        return _plain(v.tolist())
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _uint(call: str, argument: str, value, lo: int = 0, hi: int = MAX_DWORD) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise D3DError(call, argument, f"must be an integer, got {type(value).__name__}")
+    if not lo <= value <= hi:
+        raise D3DError(call, argument, f"must be in {lo}..{hi}, got {value}")
+    return int(value)
+
+
+def _bool(call: str, argument: str, value) -> bool:
+    if isinstance(value, (bool, np.bool_, int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise D3DError(call, argument, f"must be TRUE or FALSE (1 or 0), got {value!r}")
+
+
+def _vertex_count(primitive: str, primitive_count: int) -> int:
+    return 3 * primitive_count if primitive == "trianglelist" else primitive_count + 2
+
+
+class Device:
+    """IDirect3DDevice9's fixed-function pipeline: the calls of the lecture, D3D9's names and argument
+    order, D3D9's default state. `window=True` shows each presented frame in a glfw window; `closed`
+    says when the user has closed it (or close() was called)."""
+
+    def __init__(self, width: int = 640, height: int = 480, *, window: bool = False, backend: str = "auto",
+                 device: str = "auto", title: Optional[str] = None):
+        self._reader = Reader(Path("<device>"))
+        size = self._checked("Device", lambda r: parse_target(r, {"width": _plain(width),
+                                                                  "height": _plain(height)}), lambda key: key)
+        self.width, self.height, self.title = size.width, size.height, title
+        self._state = RenderState()
+        self._transforms = {n: _frozen(np.identity(4)) for n in TRANSFORMS}
+        self._lights: dict = {}                     # index -> LightSlot
+        self._material = Material()
+        self._fvf = 0
+        self._in_scene = False
+        self._clear = (0xFF000000, 1.0)              # of the last Clear: every frame starts with it
+        self._frame_state: Optional[FrameState] = None
+        self._draws: list = []                       # (Draw, FrameState) of the frame being recorded
+        self._presented: Optional[Frame] = None
+        self._window_closed = False
+        self.window = None                           # the glfw window, for key and mouse callbacks
+        if window:
+            self.window, self.ctx = self._open_window()
+        else:
+            self.ctx = create_context(backend, device)
+        self._renderer = Renderer(self.ctx)
+        make_current(self.ctx)
+        size = (self.width, self.height)
+        self._back = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4)],
+                                          depth_attachment=self.ctx.depth_renderbuffer(size))
+
+    def _open_window(self):
+        global _windows_open
+        import glfw
+        try:
+            window, ctx = create_window(self.width, self.height, self.title or "d3d9gl device")
+        except GlfwError as e:
+            if _windows_open == 0:
+                glfw.terminate()
+            raise ContextError(f"no window: {e}") from None
+        _windows_open += 1
+        self._bind_framebuffer = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(
+            gl_proc_address(ctx, "glBindFramebuffer"))
+        self._blit_framebuffer = ctypes.CFUNCTYPE(None, *[ctypes.c_int] * 8, ctypes.c_uint, ctypes.c_uint)(
+            gl_proc_address(ctx, "glBlitFramebuffer"))
+        return window, ctx
+
+    # --- checking by the scene loader's rules ---------------------------------------------------------
+
+    def _checked(self, call: str, parse, argument):
+        """parse(reader) with a SceneError as D3DError(call, argument(key), message)."""
+        try:
+            return parse(self._reader)
+        except SceneError as e:
+            raise D3DError(call, argument(e.key or ""), e.message) from None
+
+    @staticmethod
+    def _field(prefix: str, keys: dict):
+        """The loader's key ("phi", "diffuse[2]") as the struct's field ("light.Phi", "light.Diffuse[2]")."""
+        by_key = {v: k for k, v in keys.items()}
+
+        def name(key: str) -> str:
+            base, bracket, rest = key.partition("[")
+            return f"{prefix}.{by_key.get(base, base)}{bracket}{rest}"
+        return name
+
+    # --- render states ----------------------------------------------------------------------------------
+
+    def SetRenderState(self, state, value) -> None:
+        call = "SetRenderState"
+        info = RENDER_STATES.get(state) if isinstance(state, (int, np.integer)) else None
+        if info is None or isinstance(state, bool):
+            raise D3DError(call, "state", f"unknown render state {state!r}; this device models "
+                                          f"{', '.join(s.name for s in RENDER_STATES.values())}")
+        if isinstance(value, (bool, np.bool_)) or isinstance(value, (int, np.integer)):
+            value = int(value)
+        else:
+            raise D3DError(call, info.name, f"must be an integer DWORD, got {type(value).__name__}")
+        if info.values is None:
+            model = value                            # a D3DCOLOR: the loader checks its range
+        elif value in info.values:
+            model = info.values[value][1]
+        else:
+            raise D3DError(call, info.name, f"must be {allowed(info.values)}, got {value}")
+        self._state = self._checked(call, lambda r: parse_render_state(r, {info.field: model}, self._state,
+                                                                       "render_state"),
+                                    lambda key: info.name)
+
+    def GetRenderState(self, state) -> int:
+        info = RENDER_STATES.get(state) if isinstance(state, (int, np.integer)) else None
+        if info is None or isinstance(state, bool):
+            raise D3DError("GetRenderState", "state", f"unknown render state {state!r}")
+        return info.dword(getattr(self._state, info.field))
+
+    # --- transforms ------------------------------------------------------------------------------------
+
+    def _transform_name(self, call: str, state) -> str:
+        if isinstance(state, bool) or not isinstance(state, (int, np.integer)) or state not in TRANSFORMS:
+            raise D3DError(call, "state", f"must be {allowed(TRANSFORMS)}, got {state!r}")
+        return TRANSFORMS[state][0]
+
+    def SetTransform(self, state, matrix) -> None:
+        name = self._transform_name("SetTransform", state)
+        m = self._checked("SetTransform", lambda r: r.matrix({name: _plain(matrix)}, name, "transform"),
+                          lambda key: "matrix" + key[len(name):])
+        self._transforms[int(state)] = _frozen(m)
+        if state != D3DTS_WORLD:
+            self._frame_state = None
+
+    def GetTransform(self, state) -> np.ndarray:
+        self._transform_name("GetTransform", state)
+        return np.array(self._transforms[int(state)])
+
+    # --- lights and material ---------------------------------------------------------------------------
+
+    def _index(self, call: str, index) -> int:
+        return _uint(call, "index", index)
+
+    def SetLight(self, index, light) -> None:
+        call = "SetLight"
+        index = self._index(call, index)
+        if not isinstance(light, D3DLIGHT9):
+            raise D3DError(call, "light", f"must be a D3DLIGHT9, got {type(light).__name__}")
+        kind = light.Type
+        if isinstance(kind, bool) or not isinstance(kind, (int, np.integer)) or kind not in LIGHT_TYPES:
+            raise D3DError(call, "light.Type", f"must be {allowed(LIGHT_TYPES)}, got {kind!r}")
+        table = {LIGHT_KEYS[f]: _plain(getattr(light, f)) for f in LIGHT_KEYS if f != "Type"}
+        table["type"] = LIGHT_TYPES[kind][1]
+        parsed = self._checked(call, lambda r: parse_light(r, table, "light"), self._field("light", LIGHT_KEYS))
+        old = self._lights.get(index)
+        self._lights[index] = LightSlot(index=index, enabled=old.enabled if old else False, light=parsed)
+        self._frame_state = None
+
+    def GetLight(self, index) -> D3DLIGHT9:
+        slot = self._slot("GetLight", index)
+        L = slot.light
+        kind = next(v for v, (_, name) in LIGHT_TYPES.items() if name == L.type)
+        return D3DLIGHT9(Type=kind, **{f: getattr(L, key) for f, key in LIGHT_KEYS.items() if f != "Type"})
+
+    def _slot(self, call: str, index) -> LightSlot:
+        index = self._index(call, index)
+        if index not in self._lights:
+            raise D3DError(call, "index", f"no light at index {index} (SetLight or LightEnable it first)")
+        return self._lights[index]
+
+    def LightEnable(self, index, enable) -> None:
+        call = "LightEnable"
+        index, enable = self._index(call, index), _bool(call, "enable", enable)
+        old = self._lights.get(index)
+        on = sorted(i for i, s in self._lights.items() if s.enabled)
+        if enable and index not in on and len(on) >= d3d.MAX_ACTIVE_LIGHTS:
+            raise D3DError(call, "index", f"would enable a ninth light ({index}; lights {' '.join(map(str, on))} "
+                                          f"are on): D3D9 hardware lights at most {d3d.MAX_ACTIVE_LIGHTS}, and "
+                                          "drivers leave the ninth unlit without a word")
+        self._lights[index] = LightSlot(index=index, enabled=enable, light=old.light if old else DEFAULT_LIGHT)
+        self._frame_state = None
+
+    def GetLightEnable(self, index) -> bool:
+        return self._slot("GetLightEnable", index).enabled
+
+    def SetMaterial(self, material) -> None:
+        call = "SetMaterial"
+        if not isinstance(material, D3DMATERIAL9):
+            raise D3DError(call, "material", f"must be a D3DMATERIAL9, got {type(material).__name__}")
+        table = {key: _plain(getattr(material, f)) for f, key in MATERIAL_KEYS.items()}
+        self._material = self._checked(call, lambda r: parse_material(r, table),
+                                       self._field("material", MATERIAL_KEYS))
+        self._frame_state = None
+
+    def GetMaterial(self) -> D3DMATERIAL9:
+        m = self._material
+        return D3DMATERIAL9(**{f: getattr(m, key) for f, key in MATERIAL_KEYS.items()})
+
+    # --- vertex format -----------------------------------------------------------------------------------
+
+    def SetFVF(self, fvf) -> None:
+        fvf_format(fvf)
+        self._fvf = int(fvf)
+
+    def GetFVF(self) -> int:
+        return self._fvf
+
+    # --- the frame -----------------------------------------------------------------------------------------
+
+    def Clear(self, count, rects, flags, color, z, stencil) -> None:
+        call = "Clear"
+        if rects is not None:
+            raise D3DError(call, "rects", "must be None (the whole target): this device clears no rectangles")
+        if _uint(call, "count", count) != 0:
+            raise D3DError(call, "count", f"must be 0 when rects is None, got {count}")
+        flags = _uint(call, "flags", flags)
+        both = D3DCLEAR_TARGET | D3DCLEAR_ZBUFFER
+        if flags == 0 or flags & ~both:
+            raise D3DError(call, "flags", f"must be D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER or both, got {flags:#x}"
+                                          + (" (this device has no stencil buffer)" if flags & 4 else ""))
+        if self._draws and flags != both:
+            raise D3DError(call, "flags", "after draws in the same frame only D3DCLEAR_TARGET|D3DCLEAR_ZBUFFER "
+                                          "is recorded (it replaces them); this device clears once per frame")
+        table = {}
+        if flags & D3DCLEAR_TARGET:
+            table["clear"] = _plain(color)
+        if flags & D3DCLEAR_ZBUFFER:
+            table["clear_z"] = _plain(z)
+        target = self._checked(call, lambda r: parse_target(r, table),
+                               lambda key: {"clear": "color", "clear_z": "z"}.get(key, key))
+        self._clear = (target.clear if "clear" in table else self._clear[0],
+                       target.clear_z if "clear_z" in table else self._clear[1])
+        self._draws = []                       # a whole-target clear leaves nothing of earlier draws
+
+    def BeginScene(self) -> None:
+        if self._in_scene:
+            raise D3DError("BeginScene", "", "already inside BeginScene/EndScene")
+        self._in_scene = True
+
+    def EndScene(self) -> None:
+        if not self._in_scene:
+            raise D3DError("EndScene", "", "without BeginScene")
+        self._in_scene = False
+
+    # --- draws ---------------------------------------------------------------------------------------------
+
+    def _draw_setup(self, call: str, primitive_type, primitive_count, stride):
+        if not self._in_scene:
+            raise D3DError(call, "", "outside BeginScene/EndScene")
+        if isinstance(primitive_type, bool) or not isinstance(primitive_type, (int, np.integer)) \
+                or primitive_type not in PRIMITIVES:
+            raise D3DError(call, "type", f"must be {allowed(PRIMITIVES)}, got {primitive_type!r}")
+        if self._fvf == 0:
+            raise D3DError(call, "", "no vertex format: call SetFVF first")
+        fvf = fvf_format(self._fvf, call, "FVF")
+        count = _uint(call, "primitive_count", primitive_count, 1)
+        size = fvf.dtype.itemsize
+        if _uint(call, "stride", stride) != size:
+            raise D3DError(call, "stride", f"must be the FVF's vertex size, {size} bytes for {fvf_name(self._fvf)} "
+                                           f"(tightly packed, as vertex_array makes them), got {stride}")
+        return PRIMITIVES[int(primitive_type)][1], fvf, count
+
+    def _vertices(self, call: str, data, fvf: FVF, first: int, count: int, needed: int) -> np.ndarray:
+        """vertices first..first+count of `data`, copied (UP semantics); `data` must hold `needed`."""
+        if isinstance(data, np.ndarray):
+            raw = np.ascontiguousarray(data).tobytes()
+        elif isinstance(data, (bytes, bytearray, memoryview)):
+            raw = memoryview(data).tobytes()
+        else:
+            raise D3DError(call, "vertex_data", f"must be a vertex_array (NumPy) or bytes, got {type(data).__name__}")
+        stride = fvf.dtype.itemsize
+        if len(raw) < needed * stride:
+            raise D3DError(call, "vertex_data", f"holds {len(raw) // stride} vertices of {stride} bytes; the draw "
+                                                f"reads {needed}")
+        verts = np.frombuffer(raw, dtype=fvf.dtype, count=count, offset=first * stride).copy()
+        for part in ("position", "normal"):
+            if part in verts.dtype.names:
+                self._checked(call, lambda r: r.finite_rows(verts[part], "vertex_data", part, first),
+                              lambda key: 'vertex_data["{}"][{}'.format(*key.split("[", 1)))
+        return verts
+
+    def _indices(self, call: str, data, count: int) -> np.ndarray:
+        if isinstance(data, (bytes, bytearray, memoryview)):
+            idx = np.frombuffer(memoryview(data).tobytes(), dtype="<u2")
+        else:
+            try:
+                idx = np.asarray(data)
+            except (ValueError, OverflowError):      # a ragged sequence
+                raise D3DError(call, "index_data", "must be a flat sequence of integers") from None
+            if idx.size and idx.dtype.kind not in "iu":
+                raise D3DError(call, "index_data", f"must hold integers (16-bit indices), got {idx.dtype}")
+            idx = idx.reshape(-1)
+        if len(idx) < count:
+            raise D3DError(call, "index_data", f"holds {len(idx)} indices; the draw reads {count}")
+        idx = idx[:count].astype(np.int64)
+        bad = (idx < 0) | (idx > 0xFFFF)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise D3DError(call, "index_data", f"index_data[{k}] = {idx[k]} does not fit D3DFMT_INDEX16 (0..65535)")
+        return idx
+
+    def DrawPrimitiveUP(self, type, primitive_count, vertex_data, stride) -> None:
+        call = "DrawPrimitiveUP"
+        primitive, fvf, count = self._draw_setup(call, type, primitive_count, stride)
+        n = _vertex_count(primitive, count)
+        self._record(call, primitive, fvf, self._vertices(call, vertex_data, fvf, 0, n, n), None)
+
+    def DrawIndexedPrimitiveUP(self, type, min_vertex_index, num_vertices, primitive_count, index_data,
+                               index_format, vertex_data, stride) -> None:
+        call = "DrawIndexedPrimitiveUP"
+        primitive, fvf, count = self._draw_setup(call, type, primitive_count, stride)
+        first = _uint(call, "min_vertex_index", min_vertex_index)
+        num = _uint(call, "num_vertices", num_vertices)
+        if index_format != D3DFMT_INDEX16 or isinstance(index_format, bool):
+            raise D3DError(call, "index_format", f"must be D3DFMT_INDEX16 ({D3DFMT_INDEX16}), got {index_format!r}")
+        idx = self._indices(call, index_data, _vertex_count(primitive, count))
+        outside = (idx < first) | (idx >= first + num)
+        if outside.any():
+            k = int(np.argmax(outside))
+            raise D3DError(call, "index_data", f"index_data[{k}] = {idx[k]} is outside [min_vertex_index, "
+                                               f"min_vertex_index + num_vertices) = [{first}, {first + num})")
+        # D3D9 reads vertices first..first+num; 16-bit indices reach at most 65536 - first of them.
+        keep = min(num, d3d.MAX_INDEX16_VERTICES - first)
+        verts = self._vertices(call, vertex_data, fvf, first, keep, first + num)
+        self._record(call, primitive, fvf, verts, (idx - first).astype(np.uint16))
+
+    def _current_frame_state(self) -> FrameState:
+        if self._frame_state is None:
+            self._frame_state = FrameState(view=self._transforms[D3DTS_VIEW],
+                                           projection=self._transforms[D3DTS_PROJECTION],
+                                           lights=tuple(self._lights[i] for i in sorted(self._lights)),
+                                           material=self._material)
+        return self._frame_state
+
+    def _check_in_view(self, call: str, state: FrameState) -> None:
+        """The enabled lights, moved into view space by View, must still be lights in float32."""
+        for slot in state.lights:
+            if slot.enabled:
+                self._checked(call, lambda r: check_light_in_view(r, slot.light, state.view, "light"),
+                              self._field(f"light {slot.index}", LIGHT_KEYS))
+
+    def _record(self, call: str, primitive: str, fvf: FVF, vertices, indices) -> None:
+        state = self._current_frame_state()
+        world = self._transforms[D3DTS_WORLD]
+        self._checked(call, lambda r: check_world_view(r, world @ state.view, fvf.normal, "transform", "world"),
+                      lambda key: "D3DTS_WORLD·D3DTS_VIEW")
+        self._check_in_view(call, state)
+        draw = Draw(primitive=primitive, fvf=fvf, vertices=vertices, indices=indices, world=world,
+                    render_state=self._state, where=f"draw[{len(self._draws)}]")
+        self._draws.append((draw, state))
+
+    # --- presenting --------------------------------------------------------------------------------------
+
+    def Present(self) -> np.ndarray:
+        """End the frame and render it: the back buffer as (H, W, 4) uint8 RGBA, top row first. With a
+        window it is shown too, and the window's events are handled (see `closed`)."""
+        call = "Present"
+        if self._renderer is None:
+            raise D3DError(call, "", "the device is closed")
+        if self._in_scene:
+            raise D3DError(call, "", "inside BeginScene/EndScene: call EndScene first")
+        state = self._current_frame_state()
+        if not self._draws:
+            self._check_in_view(call, state)
+        frame = Frame(target=Target(self.width, self.height, *self._clear), draws=tuple(self._draws), state=state,
+                      render_state=self._state, world=self._transforms[D3DTS_WORLD])
+        for i, scene in enumerate(frame.scenes(self._scene_path())):
+            self._renderer.draw_frame(scene, draws=list(scene.items), fbo=self._back, clear=i == 0)
+        make_current(self.ctx)
+        data = self._back.read(components=4, alignment=1)
+        image = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 4).copy()
+        self._presented, self._draws = frame, []
+        if self.window is not None:
+            self._show()
+        return image
+
+    def _show(self) -> None:
+        """The back buffer onto the window, stretched to its framebuffer and the right way up (GL memory
+        holds D3D's top row first), then the window's events."""
+        import glfw
+        fw, fh = glfw.get_framebuffer_size(self.window)
+        if fw > 0 and fh > 0:                        # not minimised
+            self.ctx.screen.use()
+            self._bind_framebuffer(GL_READ_FRAMEBUFFER, self._back.glo)
+            same = (fw, fh) == (self.width, self.height)
+            self._blit_framebuffer(0, 0, self.width, self.height, 0, fh, fw, 0, GL_COLOR_BUFFER_BIT,
+                                   GL_NEAREST if same else GL_LINEAR)
+            self.ctx.screen.use()
+            glfw.swap_buffers(self.window)
+        glfw.poll_events()
+        if glfw.window_should_close(self.window):
+            self._window_closed = True
+
+    @property
+    def closed(self) -> bool:
+        """True once the user has closed the window (Present keeps rendering and returning frames until
+        close()), or once close() was called."""
+        return self._window_closed or self._renderer is None
+
+    def _scene_path(self) -> Path:
+        return Path(self.title or "device")
+
+    def scene(self) -> Scene:
+        """The last presented frame as the scene model (ValueError before any Present, or for a frame that
+        changes lights, material, View or Projection between draws: a scene file holds one of each)."""
+        if self._presented is None:
+            raise ValueError("scene(): no frame has been presented yet")
+        scenes = self._presented.scenes(self._scene_path())
+        if len(scenes) > 1:
+            first = len(scenes[0].items)
+            states = [s for _, s in self._presented.draws]
+            raise ValueError(f"scene(): the last frame changes {states[first].what_differs(states[0])} at "
+                             f"draw[{first}]; a scene file holds one View, Projection, set of lights and material "
+                             "(Present drew the frame as D3D9 does: save one frame per scene instead)")
+        return scenes[0]
+
+    def save_scene(self, path) -> Path:
+        """Write the last presented frame as a scene file; `python -m app render` draws the same pixels."""
+        return scenefile.write_scene(path, self.scene())
+
+    # --- lifetime ------------------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        global _windows_open
+        if self._renderer is None:
+            return
+        self._renderer.release()
+        make_current(self.ctx)
+        for a in (*self._back.color_attachments, self._back.depth_attachment, self._back):
+            a.release()
+        self._renderer = None
+        if self.window is not None:
+            import glfw
+            glfw.destroy_window(self.window)
+            self.window = None
+            _windows_open -= 1
+            if _windows_open == 0:
+                glfw.terminate()
+        else:
+            self.ctx.release()
+
+    def __enter__(self) -> "Device":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"Device({self.width}, {self.height}, window={self.window is not None})"
+

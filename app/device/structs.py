@@ -1,0 +1,94 @@
+"""The C structs of the device API (D3DLIGHT9, D3DMATERIAL9, FVF vertices) and D3DError.
+
+The structs are plain mutable records, zero by default like a ZeroMemory'd C struct; they are checked
+when they are handed to the device (SetLight, SetMaterial), by the scene loader's own rules.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..d3d import FVF
+from .constants import (D3DERR_INVALIDCALL, D3DFVF_DIFFUSE, D3DFVF_NORMAL, D3DFVF_SPECULAR, D3DFVF_XYZ,
+                        D3DFVF_XYZRHW)
+
+ZERO4 = (0.0, 0.0, 0.0, 0.0)
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+class D3DError(Exception):
+    """What D3D9 answers with D3DERR_INVALIDCALL: one line naming the call, the argument and the rule."""
+
+    def __init__(self, call: str, argument: str, message: str, hresult: int = D3DERR_INVALIDCALL):
+        self.call, self.argument, self.message, self.hresult = call, argument, message, hresult
+        super().__init__(f"{call}: {argument}: {message}" if argument else f"{call}: {message}")
+
+
+@dataclass
+class D3DLIGHT9:
+    """typedef struct _D3DLIGHT9: colours are D3DCOLORVALUE (r, g, b, a), angles full cone angles in
+    radians. Type 0 (a zeroed struct) is no light type: SetLight refuses it, as D3D9 does."""
+    Type: int = 0
+    Diffuse: tuple = ZERO4
+    Specular: tuple = ZERO4
+    Ambient: tuple = ZERO4
+    Position: tuple = ZERO3
+    Direction: tuple = ZERO3
+    Range: float = 0.0
+    Falloff: float = 0.0
+    Attenuation0: float = 0.0
+    Attenuation1: float = 0.0
+    Attenuation2: float = 0.0
+    Theta: float = 0.0
+    Phi: float = 0.0
+
+
+@dataclass
+class D3DMATERIAL9:
+    """typedef struct _D3DMATERIAL9; the device's default material is this, all zeros."""
+    Diffuse: tuple = ZERO4
+    Ambient: tuple = ZERO4
+    Specular: tuple = ZERO4
+    Emissive: tuple = ZERO4
+    Power: float = 0.0
+
+
+# D3DFVF_XYZ|NORMAL|DIFFUSE|SPECULAR, the bits this device models; D3DFVF_XYZRHW comes with the scene
+# model's pre-transformed vertices.
+FVF_BITS = {"normal": D3DFVF_NORMAL, "diffuse": D3DFVF_DIFFUSE, "specular": D3DFVF_SPECULAR}
+FVF_NAMES = {D3DFVF_XYZ: "D3DFVF_XYZ", D3DFVF_XYZRHW: "D3DFVF_XYZRHW", D3DFVF_NORMAL: "D3DFVF_NORMAL",
+             D3DFVF_DIFFUSE: "D3DFVF_DIFFUSE", D3DFVF_SPECULAR: "D3DFVF_SPECULAR"}
+
+
+def fvf_format(bits, call: str = "SetFVF", argument: str = "fvf") -> FVF:
+    """The scene model's FVF for D3DFVF_* bits: the one place that maps one to the other.
+
+    Raises D3DError for bits this device does not model (textures, blend weights, point size) and for
+    a format without a position."""
+    if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)):
+        raise D3DError(call, argument, f"must be an integer of D3DFVF_* bits, got {type(bits).__name__}")
+    bits = int(bits)
+    known = D3DFVF_XYZ | D3DFVF_XYZRHW | D3DFVF_NORMAL | D3DFVF_DIFFUSE | D3DFVF_SPECULAR
+    if bits & ~known or bits < 0:
+        raise D3DError(call, argument, f"{bits:#x} has bits this device does not model ({bits & ~known:#x}); "
+                                       "allowed: D3DFVF_XYZ with D3DFVF_NORMAL, D3DFVF_DIFFUSE, D3DFVF_SPECULAR")
+    if bits & D3DFVF_XYZRHW:
+        raise D3DError(call, argument, "D3DFVF_XYZRHW (pre-transformed vertices) is not supported by this "
+                                       "device yet")
+    if not bits & D3DFVF_XYZ:
+        raise D3DError(call, argument, f"{bits:#x} has no position: include D3DFVF_XYZ")
+    return FVF(**{part: bool(bits & bit) for part, bit in FVF_BITS.items()})
+
+
+def fvf_name(bits: int) -> str:
+    """'D3DFVF_XYZ|D3DFVF_NORMAL|D3DFVF_DIFFUSE'."""
+    return "|".join(name for bit, name in FVF_NAMES.items() if bits & bit)
+
+
+def vertex_array(fvf, n: int) -> np.ndarray:
+    """n zeroed vertices laid out exactly as the FVF in memory (fields position, normal, diffuse,
+    specular; colours are D3DCOLOR uint32), so arr.itemsize is the stride D3D9 wants."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise ValueError(f"vertex_array: n must be a non-negative integer, got {n!r}")
+    return np.zeros(int(n), dtype=fvf_format(fvf, "vertex_array").dtype)
