@@ -124,8 +124,9 @@ def _vertex_count(primitive: str, primitive_count: int) -> int:
 
 class Device:
     """IDirect3DDevice9's fixed-function pipeline: the calls of the lecture, D3D9's names and argument
-    order, D3D9's default state. `window=True` shows each presented frame in a glfw window; `closed`
-    says when the user has closed it (or close() was called)."""
+    order, D3D9's default state. `window=True` shows each presented frame in a glfw window (`window`,
+    for callbacks); `closed` says when the user has closed it (or close() was called). `ctx` is the
+    moderngl context, for tools that read the screen."""
 
     def __init__(self, width: int = 640, height: int = 480, *, window: bool = False, backend: str = "auto",
                  device: str = "auto", title: Optional[str] = None):
