@@ -45,7 +45,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
         raise SceneError(path, "", None, "a scene must be a TOML table")
     r.no_unknown(data, _TOP_KEYS, "")
 
-    target = _target(r, r.table(data, "target", ""))
+    target = parse_target(r, r.table(data, "target", ""))
     transform = r.table(data, "transform", "")
     r.no_unknown(transform, {"world", "view", "projection"}, "transform")
     world = r.matrix(transform, "world", "transform")
@@ -67,8 +67,8 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
     else:
         view, projection = r.matrix(transform, "view", "transform"), r.matrix(transform, "projection", "transform")
 
-    state = _render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
-    material = _material(r, r.table(data, "material", ""))
+    state = parse_render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
+    material = parse_material(r, r.table(data, "material", ""))
     lights = _lights(r, r.array_of_tables(data, "light", ""), view)
 
     heightfield = None
@@ -96,7 +96,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
             else:
                 wv = item.world @ view
                 has_normal = item.fvf.normal
-            _check_world_view(r, wv, has_normal, *blame)
+            check_world_view(r, wv, has_normal, *blame)
 
     # TOML keeps [[draw]] and [[block]] apart; the file order between them comes from the headers.
     if order is not None and draws and blocks:
@@ -112,7 +112,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
                  heightfield=heightfield)
 
 
-def _target(r: Reader, t: dict) -> Target:
+def parse_target(r: Reader, t: dict) -> Target:
     r.no_unknown(t, {"width", "height", "clear", "clear_z"}, "target")
     return Target(width=r.integer(t, "width", "target", 640, lo=1, hi=16384),
                   height=r.integer(t, "height", "target", 480, lo=1, hi=16384),
@@ -141,7 +141,7 @@ def _camera(r: Reader, t: dict) -> Camera:
     return Camera(eye=eye, at=at, up=up, fov_y=fov, near=near, far=far)
 
 
-def _render_state(r: Reader, t: dict, base: RenderState, tb: str) -> RenderState:
+def parse_render_state(r: Reader, t: dict, base: RenderState, tb: str) -> RenderState:
     allowed = set(RenderState.__dataclass_fields__)
     r.no_unknown(t, allowed, tb)
     changes = {}
@@ -155,7 +155,7 @@ def _render_state(r: Reader, t: dict, base: RenderState, tb: str) -> RenderState
     return base.updated(**changes)
 
 
-def _material(r: Reader, t: dict) -> Material:
+def parse_material(r: Reader, t: dict) -> Material:
     r.no_unknown(t, {"diffuse", "ambient", "specular", "emissive", "power"}, "material")
     z = (0.0, 0.0, 0.0, 0.0)
     return Material(diffuse=r.vector(t, "diffuse", "material", 4, z),
@@ -181,9 +181,9 @@ def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
             raise r.err(tb, "type", f"required when light fields are given ({', '.join(given)}); "
                                     "omit every field for D3D9's default light")
         else:
-            light = _light(r, t, tb)
+            light = parse_light(r, t, tb)
         if enabled:
-            _check_light_in_view(r, light, view, tb)
+            check_light_in_view(r, light, view, tb)
         slots[index] = LightSlot(index=index, enabled=enabled, light=light)
     enabled = [s for s in slots.values() if s.enabled]
     if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:
@@ -192,7 +192,7 @@ def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
     return sorted(slots.values(), key=lambda s: s.index)
 
 
-def _check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> None:
+def check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> None:
     """Lights go to the GPU in view space (moved by View) as float32: that must still be a light."""
     v = d3d.to_view(light, view)
     if light.type in ("point", "spot") and not fits_f32(v.position):
@@ -202,7 +202,7 @@ def _check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> 
                                      "space by View")
 
 
-def _light(r: Reader, t: dict, tb: str) -> Light:
+def parse_light(r: Reader, t: dict, tb: str) -> Light:
     """A D3DLIGHT9 checked as strictly as D3D9's SetLight (D3DERR_INVALIDCALL), naming the field.
 
     Fields left out are zero, as in a ZeroMemory'd D3DLIGHT9.
@@ -230,7 +230,7 @@ def _light(r: Reader, t: dict, tb: str) -> Light:
     return light
 
 
-def _check_world_view(r: Reader, wv: np.ndarray, has_normal: bool, table: str, key: str) -> None:
+def check_world_view(r: Reader, wv: np.ndarray, has_normal: bool, table: str, key: str) -> None:
     if not fits_f32(wv):
         raise r.err(table, key, "World·View overflows 32-bit floats")
     if has_normal and not fits_f32(d3d.normal_matrix(wv)):
@@ -253,7 +253,7 @@ def _check_block_extent(r: Reader, b: Block, t: dict, hf: HeightFieldSpec) -> No
 
 def _draw_state(r: Reader, t: dict, tb: str, world, state):
     w = r.matrix(t, "world", tb) if "world" in t else world
-    st = _render_state(r, r.table(t, "render_state", tb), state, f"{tb}.render_state")
+    st = parse_render_state(r, r.table(t, "render_state", tb), state, f"{tb}.render_state")
     return w, st
 
 
@@ -281,7 +281,7 @@ def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
     pos = r.array(t, "positions", tb, 4 if fvf.rhw else 3, required=True)
     n = len(pos)
     if fvf.rhw:
-        _check_rhw(r, pos[:, 3], tb)
+        check_rhw(r, pos[:, 3], tb)
     verts = np.zeros(n, dtype=fvf.dtype)
     verts["position"] = pos
     for key, has, col in (("normals", fvf.normal, None), ("diffuse", fvf.diffuse, "diffuse"),
@@ -321,7 +321,7 @@ def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
                 where=tb)
 
 
-def _check_rhw(r: Reader, rhw: np.ndarray, tb: str) -> None:
+def check_rhw(r: Reader, rhw: np.ndarray, tb: str) -> None:
     """rhw = 1/w drives perspective-correct interpolation: it must be > 0, and 1/rhw a 32-bit float."""
     bad = ~(rhw >= 1.0 / d3d.FLT_MAX)
     if bad.any():
