@@ -1,0 +1,289 @@
+"""Mutation check of the test suite: does it catch plausible one-line bugs in app/ and shaders/?
+
+Each mutation replaces one snippet of code with a plausible mistake. The runner copies a checkout to a
+temporary folder (the checkout itself is never touched), applies one mutation there, runs
+`pytest -x -q` on the chosen tests and records whether the suite failed (killed) or passed (survived).
+A mutation finds its file by searching app/ and shaders/ for the snippet, which must occur exactly
+once, so the same list works on checkouts with different package layouts.
+
+    python tests/tools/mutations.py CHECKOUT [--tests tests/] [--only NAME,...] [--json OUT.json]
+    python tests/tools/mutations.py CHECKOUT --where        # where each snippet is, nothing run
+
+An unmutated baseline run comes first: if it fails, every "killed" would be meaningless, so the runner
+stops there. Exit code: 0 when every applicable mutation was killed, 1 when one survived, 2 on a
+failed baseline or a snippet that is missing or ambiguous.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Mutation:
+    name: str
+    find: str         # exact text, unique in app/**/*.py and shaders/*
+    replace: str
+    bug: str          # the mistake it stands for
+
+
+M = Mutation
+MUTATIONS = [
+    # --- GL lighting (shaders/d3d9_lighting.glsl) ---------------------------------------------------
+    M("glsl-ambient-unattenuated", "s.ambient += u_light_ambient[i].rgb * scale;",
+      "s.ambient += u_light_ambient[i].rgb;", "light ambient not scaled by Atten·Spot"),
+    M("glsl-diffuse-abs-ndotl", "s.diffuse += u_light_diffuse[i].rgb * (max(NdotL, 0.0) * scale);",
+      "s.diffuse += u_light_diffuse[i].rgb * (abs(NdotL) * scale);", "back faces lit (|N·L|)"),
+    M("glsl-specular-without-ndotl-gate", "if (!STATE_SPECULAR || !(NdotL > 0.0)) return;",
+      "if (!STATE_SPECULAR) return;", "specular where N·L <= 0"),
+    M("glsl-localviewer-sign", "E = dP > 0.0 ? -P / dP : vec3(0.0);", "E = dP > 0.0 ? P / dP : vec3(0.0);",
+      "eye vector points away from the eye"),
+    M("glsl-infinite-viewer-sign", "vec3 E = vec3(0.0, 0.0, -1.0);", "vec3 E = vec3(0.0, 0.0, 1.0);",
+      "LOCALVIEWER FALSE eye along +z"),
+    M("glsl-no-ndoth-gate", "if (!(NdotH > 0.0)) return;", "if (false) return;",
+      "specular where N·H <= 0 (Power 0 gives 1 there)"),
+    M("glsl-halfway-zero-unguarded", "if (!(dH > 0.0)) return;                    // light exactly",
+      "if (false) return;                    // light exactly", "H = 0 normalised into NaN"),
+    M("glsl-reflect-sign", "vec3 R = 2.0 * NdotL * N - L;", "vec3 R = 2.0 * NdotL * N + L;",
+      "the lecture's reflection vector wrong"),
+    M("glsl-light-at-vertex-nan", "L = d > 0.0 ? delta / d : vec3(0.0);", "L = delta / d;",
+      "0/0 when a light sits on a vertex"),
+    M("glsl-range-cut-ge", "if (d > u_light_range[i]) return 0.0;", "if (d >= u_light_range[i]) return 0.0;",
+      "a vertex exactly at Range cut off"),
+    M("glsl-range-no-cut", "if (d > u_light_range[i]) return 0.0;", "if (d > 1e30) return 0.0;",
+      "Range ignored"),
+    M("glsl-attenuation-a2-linear", "return finite_rcp(a.x + a.y * d + a.z * d * d);",
+      "return finite_rcp(a.x + a.y * d + a.z * d);", "attenuation2 times d, not d²"),
+    M("glsl-spot-rho-sign", "float rho = dot(-L, u_light_direction[i]);",
+      "float rho = dot(L, u_light_direction[i]);", "spot cone measured from the wrong end"),
+    M("glsl-spot-falloff-ignored", "else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), cone.z);",
+      "else spot = (rho - cone.y) / (cone.x - cone.y);", "Falloff exponent dropped"),
+    M("glsl-spot-umbra-ge", "if (rho > cone.x) spot = 1.0;", "if (rho >= cone.x - 1e-4) spot = 1.0;",
+      "inner cone a little too wide"),
+    M("glsl-normalize-unguarded", "N = len > 0.0 ? N / len : vec3(0.0);", "N = N / len;",
+      "normalize(0) = NaN for zero normals"),
+    M("glsl-global-ambient-times-cd", "vec3 rgb = Ce.rgb + Ca.rgb * u_global_ambient.rgb",
+      "vec3 rgb = Ce.rgb + Cd.rgb * u_global_ambient.rgb", "Ga multiplied by Cd instead of Ca"),
+    M("glsl-alpha-from-ca", "color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);",
+      "color0 = clamp(vec4(rgb, Ca.a), 0.0, 1.0);", "colour0 alpha from the ambient source"),
+    M("glsl-specular-off-drops-vertex-specular", ": vspecular;\n}", ": vec4(0.0);\n}",
+      "SPECULARENABLE FALSE: colour1 0 instead of the vertex specular"),
+    M("glsl-ambient-source-ignored", "vec4 Ca = material_color(src.z, u_mat_ambient, vdiffuse, vspecular);",
+      "vec4 Ca = u_mat_ambient;", "AMBIENTMATERIALSOURCE ignored"),
+    M("glsl-color2-source-reads-color1", "(source == SOURCE_COLOR2 ? color2 : material)",
+      "(source == SOURCE_COLOR2 ? color1 : material)", "COLOR2 source reads the diffuse"),
+    M("glsl-ambient-sum-unclamped", "s.ambient = finite3(s.ambient);", "s.ambient = s.ambient;",
+      "inf light sums give 0·inf = NaN"),
+    # --- GL transform and raster (shaders/d3d9.vert, app/gl/renderer.py) ----------------------------
+    M("vert-diffuse-no-swizzle", "vec4 vdiffuse = in_diffuse.bgra;", "vec4 vdiffuse = in_diffuse.rgba;",
+      "D3DCOLOR bytes read as RGBA"),
+    M("vert-specular-no-swizzle", "vec4 vspecular = in_specular.bgra;", "vec4 vspecular = in_specular.rgba;",
+      "specular D3DCOLOR bytes read as RGBA"),
+    M("vert-no-normal-matrix", "vec3 N = in_normal * u_normal_matrix;", "vec3 N = in_normal;",
+      "normals not carried into view space"),
+    M("vert-clip-z-not-remapped", "2.0 * clip.z - clip.w,", "clip.z,", "D3D clip z 0..w used as GL's -w..w"),
+    M("vert-no-half-pixel-x", "gl_Position = vec4(clip.x + clip.w * u_pixel_offset.x,",
+      "gl_Position = vec4(clip.x,", "no half-pixel shift in x"),
+    M("vert-half-pixel-y-sign", "-clip.y + clip.w * u_pixel_offset.y,", "-clip.y - clip.w * u_pixel_offset.y,",
+      "half-pixel shift in y the wrong way"),
+    M("gl-provoking-last", "ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION",
+      "ctx.provoking_vertex = moderngl.LAST_VERTEX_CONVENTION", "FLAT takes GL's last vertex"),
+    M("gl-cull-mapping-swapped", 'ctx.cull_face = "back" if st.cullmode == "ccw" else "front"',
+      'ctx.cull_face = "front" if st.cullmode == "ccw" else "back"', "CULL_CCW culls the clockwise side"),
+    M("gl-lessequal-as-less", '"lessequal": "<=",', '"lessequal": "<",', "LESSEQUAL mapped to GL_LESS"),
+    M("gl-attenuation-order", "(L.attenuation0, L.attenuation1, L.attenuation2)",
+      "(L.attenuation0, L.attenuation2, L.attenuation1)", "attenuation1 and 2 swapped in the uniforms"),
+    # --- D3D types shared by both renderers (app/d3d) -------------------------------------------------
+    M("d3d-normal-matrix-no-transpose", "return np.linalg.inv(m3).T", "return np.linalg.inv(m3)",
+      "inverse instead of inverse-transpose"),
+    M("d3d-singular-fallback-identity", "        return m3.copy()\n    return np.linalg.inv(m3).T",
+      "        return np.identity(3)\n    return np.linalg.inv(m3).T", "singular World·View: identity"),
+    M("d3d-rgba-unswizzled", "return bgra[:, [2, 1, 0, 3]]", "return bgra[:, [0, 1, 2, 3]]",
+      "the reference reads D3DCOLOR bytes as RGBA"),
+    M("d3d-color2-fallback-missing", 'if src == "color2" and state.colorvertex and fvf.specular:',
+      'if src == "color2" and state.colorvertex:', "COLOR2 source without a vertex specular"),
+    M("d3d-colorvertex-ignored", 'if src == "color1" and state.colorvertex and fvf.diffuse:',
+      'if src == "color1" and fvf.diffuse:', "COLORVERTEX FALSE still uses the vertex diffuse"),
+    # --- the NumPy reference's lighting (app/reference/lighting.py) -----------------------------------
+    M("ref-range-cut-ge", "atten = np.where(d > lt.range, 0.0,", "atten = np.where(d >= lt.range, 0.0,",
+      "a vertex exactly at Range cut off"),
+    M("ref-spot-rho-sign", "rho = -_dot3(L, lt.direction)", "rho = _dot3(L, lt.direction)",
+      "spot cone measured from the wrong end"),
+    M("ref-spot-falloff-ignored", "spot[between] = ((rho[between] - cp) / (ct - cp)) ** lt.falloff",
+      "spot[between] = ((rho[between] - cp) / (ct - cp))", "Falloff exponent dropped"),
+    M("ref-spot-penumbra-le", "between = (rho > cp) & (rho <= ct)", "between = (rho >= cp) & (rho <= ct)",
+      "rho = cos(phi/2) takes the falloff branch (0/0 when theta = phi)"),
+    M("ref-ambient-unattenuated", "A += _mul(lt.ambient[:3, None], atten)", "A += lt.ambient[:3, None]",
+      "light ambient not scaled by Atten·Spot"),
+    M("ref-diffuse-abs-ndotl", "_mul(np.maximum(NdotL, 0.0), atten)", "_mul(np.abs(NdotL), atten)",
+      "back faces lit (|N·L|)"),
+    M("ref-specular-without-ndotl-gate", "lit = (NdotL > 0.0) & (base > 0.0)", "lit = (base > 0.0)",
+      "specular where N·L <= 0"),
+    M("ref-localviewer-sign", "E = _normalize3(-P) if state.localviewer", "E = _normalize3(P) if state.localviewer",
+      "eye vector points away from the eye"),
+    M("ref-alpha-from-ca", "c0[3] = Cd[3]", "c0[3] = Ca[3]", "colour0 alpha from the ambient source"),
+    M("ref-specularenable-ignored", "c1 = _mul(Cs, S) if state.specularenable else vertex_spec",
+      "c1 = _mul(Cs, S)", "SPECULARENABLE FALSE still lights colour1"),
+    M("ref-global-ambient-times-cd", "c0[:3] = Ce[:3] + Ca[:3] * Ga[:3]", "c0[:3] = Ce[:3] + Cd[:3] * Ga[:3]",
+      "Ga multiplied by Cd instead of Ca"),
+    M("ref-power-zero-ungated", "factor = lit.astype(np.float64)", "factor = np.ones(n)",
+      "Power 0 gives 1 even where unlit"),
+    M("ref-lighting-off-black", "c0 = color1 if color1 is not None else np.ones((4, n))",
+      "c0 = color1 if color1 is not None else np.zeros((4, n))", "LIGHTING FALSE without diffuse: black"),
+    M("ref-always-normalize", "    if normalizenormals:\n        N = safe_normalize(N)",
+      "    if True:\n        N = safe_normalize(N)", "normals normalised without NORMALIZENORMALS"),
+    # --- the NumPy reference's rasterizer (app/reference/raster.py, render.py) -----------------------
+    M("ref-fill-rule-bottom-left", "top_left = (dy < 0) | ((dy == 0) & (dx > 0))",
+      "top_left = (dy > 0) | ((dy == 0) & (dx > 0))", "right edges owned instead of left"),
+    M("ref-fill-rule-no-tie-break", "C = C - np.where(top_left, 0, 1)", "C = C - np.where(top_left, 0, 0)",
+      "pixels on shared edges drawn twice"),
+    M("ref-cull-ccw-swapped", "keep &= area > 0", "keep &= area < 0", "CULL_CCW culls the clockwise side"),
+    M("ref-flat-last-vertex", "flat_all = attrs[tris[:, 0]]", "flat_all = attrs[tris[:, 2]]",
+      "FLAT takes the last vertex"),
+    M("ref-near-plane-gl", "[0.0, 0.0, 2.0, 0.0],           # w + z_gl", "[0.0, 0.0, 1.0, 1.0],           # w + z_gl",
+      "near plane at z = -w (GL's clip z) instead of D3D's 0"),
+    M("ref-half-pixel-x", "x = (clip[..., 0] * inv_w + 1.0) * (width / 2.0)",
+      "x = (clip[..., 0] * inv_w + 1.0) * (width / 2.0) - 0.5", "GL's pixel centres at +0.5"),
+    M("ref-screen-linear-attributes", "values = np.concatenate([s.attrs * s.inv_w[..., None], s.inv_w[..., None]], axis=2)",
+      "values = np.concatenate([s.attrs, np.ones_like(s.inv_w)[..., None]], axis=2)",
+      "attributes interpolated screen-linearly"),
+    M("ref-lessequal-as-less", 'first = zfunc in ("less", "greater")', 'first = zfunc in ("less", "greater", "lessequal")',
+      "LESSEQUAL ties keep the first fragment"),
+    M("ref-round-down", "    c += 0.5\n", "    c += 0.0\n", "float to 8 bits truncates"),
+    # --- the loader's validation (app/scene) ------------------------------------------------------
+    M("load-nine-lights", "if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:", "if len(enabled) > d3d.MAX_ACTIVE_LIGHTS + 1:",
+      "a ninth enabled light accepted"),
+    M("load-negative-attenuation", 'attenuation0=num("attenuation0", lo=0.0)', 'attenuation0=num("attenuation0")',
+      "negative attenuation0 accepted"),
+    M("load-range-unbounded", 'range=num("range", lo=0.0, hi=d3d.MAX_RANGE)', 'range=num("range", lo=0.0)',
+      "Range above sqrt(FLT_MAX) accepted"),
+    M("load-phi-over-pi", 'phi=num("phi", lo=0.0, hi=math.pi)', 'phi=num("phi", lo=0.0)', "phi > pi accepted"),
+    M("load-theta-eq-phi-refused", 'if kind == "spot" and light.phi < light.theta:',
+      'if kind == "spot" and light.phi <= light.theta:', "theta = phi (a hard-edged cone) refused"),
+    M("load-zero-attenuation-point", "if light.attenuation0 == light.attenuation1 == light.attenuation2 == 0.0:",
+      'if kind == "spot" and light.attenuation0 == light.attenuation1 == light.attenuation2 == 0.0:',
+      "a point light with all attenuations zero accepted"),
+    M("load-list-count", 'if primitive == "trianglelist" and count % 3:',
+      'if primitive == "trianglelist" and count % 3 == 1:', "a list of 3k+2 indices accepted"),
+    M("load-index16-limit", "if n > d3d.MAX_INDEX16_VERTICES:", "if n > d3d.MAX_INDEX16_VERTICES + 1:",
+      "65537 vertices behind 16-bit indices accepted"),
+]
+
+SEARCHED = ("app", "shaders")
+IGNORED = shutil.ignore_patterns(".git", ".venv", "__pycache__", "*.pyc", ".pytest_cache", "test-results",
+                                 "out", ".gl")
+
+
+def source_files(root: Path):
+    for top in SEARCHED:
+        for p in sorted((root / top).rglob("*")):
+            if p.is_file() and (p.suffix in (".py", ".glsl", ".vert", ".frag")):
+                yield p
+
+
+def locate(root: Path, m: Mutation) -> tuple:
+    """(path, count in that file, total count over all files) of the mutation's snippet."""
+    hits = [(p, p.read_text(encoding="utf-8").count(m.find)) for p in source_files(root)]
+    hits = [(p, n) for p, n in hits if n]
+    total = sum(n for _, n in hits)
+    return (hits[0][0] if hits else None), total
+
+
+def copy_checkout(src: Path, dst: Path) -> None:
+    shutil.copytree(src, dst, ignore=IGNORED, symlinks=True)
+
+
+def run_pytest(root: Path, tests: list, timeout: float) -> tuple:
+    """(outcome, seconds, first failure line) of `pytest -x -q` in `root`."""
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    t0 = time.monotonic()
+    try:
+        p = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return "killed", time.monotonic() - t0, f"timeout after {timeout:.0f} s"
+    dt = time.monotonic() - t0
+    lines = (p.stdout + p.stderr).splitlines()
+    first = next((l for l in lines if l.startswith(("FAILED ", "ERROR "))), "")
+    if p.returncode == 0:
+        return "survived", dt, ""
+    if p.returncode in (1, 2, 3):      # failures, interrupted (collection error), internal error
+        return "killed", dt, first or (lines[-1] if lines else f"exit {p.returncode}")
+    return f"invalid (pytest exit {p.returncode})", dt, lines[-1] if lines else ""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("checkout", type=Path, help="a checkout of the project (its root folder)")
+    ap.add_argument("--tests", nargs="+", default=["tests"], help="pytest selection (default: tests)")
+    ap.add_argument("--only", default="", help="comma-separated mutation names")
+    ap.add_argument("--json", type=Path, help="write the results here (updated after each mutation)")
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds per pytest run")
+    ap.add_argument("--where", action="store_true", help="only show where each snippet is")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run")
+    args = ap.parse_args(argv)
+    root = args.checkout.resolve()
+    chosen = [m for m in MUTATIONS if not args.only or m.name in args.only.split(",")]
+    if args.only and len(chosen) != len(set(args.only.split(","))):
+        known = {m.name for m in MUTATIONS}
+        print(f"unknown mutations: {sorted(set(args.only.split(',')) - known)}", file=sys.stderr)
+        return 2
+
+    located = {m.name: locate(root, m) for m in chosen}
+    bad = [(m.name, located[m.name][1]) for m in chosen if located[m.name][1] != 1]
+    if args.where:
+        for m in chosen:
+            path, total = located[m.name]
+            print(f"{m.name:42s} {total} x {path.relative_to(root) if path else '-'}")
+        return 2 if bad else 0
+    for name, total in bad:
+        print(f"{name}: snippet found {total} times (must be exactly once)", file=sys.stderr)
+    chosen = [m for m in chosen if located[m.name][1] == 1]
+
+    results = {"checkout": str(root), "tests": args.tests, "mutations": {},
+               "unlocated": {name: total for name, total in bad}}
+
+    def save():
+        if args.json:
+            args.json.write_text(json.dumps(results, indent=1) + "\n")
+
+    with tempfile.TemporaryDirectory(prefix="mutations-") as tmp:
+        if not args.no_baseline:
+            base = Path(tmp) / "baseline"
+            copy_checkout(root, base)
+            outcome, dt, first = run_pytest(base, args.tests, args.timeout)
+            results["baseline"] = {"outcome": outcome, "seconds": round(dt, 1), "first_failure": first}
+            save()
+            print(f"{'(baseline)':42s} {'passes' if outcome == 'survived' else 'FAILS'} {dt:6.1f} s {first}",
+                  flush=True)
+            if outcome != "survived":
+                return 2
+            shutil.rmtree(base)
+        for m in chosen:
+            work = Path(tmp) / m.name
+            copy_checkout(root, work)
+            path = work / located[m.name][0].relative_to(root)
+            text = path.read_text(encoding="utf-8")
+            path.unlink()                      # a new file: never write through to the original
+            path.write_text(text.replace(m.find, m.replace, 1), encoding="utf-8")
+            outcome, dt, first = run_pytest(work, args.tests, args.timeout)
+            shutil.rmtree(work)
+            results["mutations"][m.name] = {"outcome": outcome, "seconds": round(dt, 1), "first_failure": first,
+                                            "file": str(located[m.name][0].relative_to(root)), "bug": m.bug}
+            save()
+            short = " ".join(first.split())[:110]
+            print(f"{m.name:42s} {outcome:9s} {dt:6.1f} s {short}", flush=True)
+    survived = [n for n, r in results["mutations"].items() if r["outcome"] != "killed"]
+    return 2 if bad else 1 if survived else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
