@@ -1,6 +1,8 @@
-"""Shared fixtures: one GL context per session, and golden-image checks (--update-goldens rewrites)."""
+"""Shared fixtures: one GL context per session, the three backends, and golden-image checks
+(--update-goldens rewrites)."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 
@@ -24,6 +26,42 @@ def renderer(gl_context):
     r = Renderer(gl_context)
     yield r
     r.release()
+
+
+class Backend:
+    """One implementation of D3D9's pipeline: the GL renderer's specialised or uber variant, or the
+    NumPy reference. The same cases run on each (tests/backends)."""
+
+    def __init__(self, name, renderer=None):
+        self.name, self.renderer, self.uber = name, renderer, name == "gl-uber"
+
+    def colors(self, scene, item=0):
+        """(colour0, colour1) of the vertices of the frame's draw `item`, float64 (n, 4) each."""
+        from app.scene import frame_draws
+        draw = frame_draws(scene)[item]
+        if self.renderer is None:
+            from app.reference import vertex_colors
+            c0, c1 = vertex_colors(scene, draw)
+        else:
+            c0, c1 = self.renderer.vertex_colors(scene, draw, uber=self.uber)
+        return np.asarray(c0, np.float64), np.asarray(c1, np.float64)
+
+    def render(self, scene):
+        """The frame, (H, W, 4) uint8 RGBA, top row first."""
+        if self.renderer is None:
+            from app.reference import render
+            return render(scene)[0]
+        return self.renderer.render(scene, uber=self.uber)
+
+
+BACKENDS = ("gl", "gl-uber", "reference")
+
+
+@pytest.fixture(scope="session", params=BACKENDS)
+def backend(request):
+    if request.param == "reference":
+        return Backend("reference")
+    return Backend(request.param, request.getfixturevalue("renderer"))
 
 
 class Golden:

@@ -6,7 +6,7 @@ from app import d3d
 
 def test_d3dcolor_bytes_are_bgra_in_memory():
     assert d3d.d3dcolor_bytes([0xFF102030]).tolist() == [[0x30, 0x20, 0x10, 0xFF]]
-    np.testing.assert_allclose(d3d.d3dcolor_to_rgba([0x80FF0000]), [[1.0, 0.0, 0.0, 128 / 255]])
+    np.testing.assert_allclose(d3d.d3dcolor_to_rgba([0x80102030]), [np.array([0x10, 0x20, 0x30, 0x80]) / 255])
 
 
 def test_look_at_lh_puts_the_target_on_plus_z():

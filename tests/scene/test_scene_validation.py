@@ -3,7 +3,8 @@
 Rules: ../shared/spec/d3d9-lighting.md ("Validation") and ../shared/spec/scene-format.md (unknown keys,
 types, required keys, enums, FVF consistency). Each case feeds one bad value to the loader and checks the
 table and key the message names; every case also goes through the CLI (`app.cli.main`, in process), which
-must exit 2 with one line on stderr, no traceback and no output file. A sample runs as a real subprocess.
+must exit 2 with one line on stderr, no traceback and no output file (tests/cli/test_smoke.py runs one
+bad scene through a real process).
 """
 from __future__ import annotations
 
@@ -12,8 +13,6 @@ import json
 import math
 import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -22,7 +21,6 @@ from app import d3d
 from app.cli import main
 from app.scene import SceneError, load_scene, parse_scene
 
-from app.resources import ROOT
 NAN, INF = math.nan, math.inf
 DELETE = object()                      # a mutation value: remove the key
 FLT_MAX = d3d.FLT_MAX
@@ -473,6 +471,13 @@ def test_limits_that_are_allowed():
         parse_scene(d, "s.toml")
 
 
+def test_an_empty_light_table_is_d3d9s_default_light():
+    """LightEnable on a never-set index: directional, diffuse (1, 1, 1, 0), direction (0, 0, 1), rest zero."""
+    s = parse_scene(mutate(BASE, (("light",), [{}])), "s.toml")
+    assert s.enabled_lights[0].light == d3d.Light(type="directional", diffuse=(1.0, 1.0, 1.0, 0.0),
+                                                  direction=(0.0, 0.0, 1.0))
+
+
 # --- files the loader cannot read ------------------------------------------------------------------
 
 def test_malformed_toml(tmp_path):
@@ -705,40 +710,3 @@ def test_cli_good_scene_renders(tmp_path, capsys, good_scene):
         pytest.skip(f"no GL context: {cap.err.strip()}")
     assert rc == 0, cap.err
     assert out.is_file() and cap.err == ""
-
-
-# --- a sample as real subprocesses (exit status and stderr as a shell sees them) -------------------
-
-SUBPROCESS_SAMPLE = ["light-attenuation1-negative", "light-range-over-sqrt-flt-max", "spot-phi-below-theta",
-                     "nine-lights-enabled", "index-out-of-range", "unknown-draw-render-state",
-                     "float-for-d3dcolor", "camera-and-view", "fvf-without-xyz", "heightmap-image-not-found"]
-
-
-def _run_cli(*args):
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=120, env=env)
-
-
-@pytest.mark.parametrize("name", SUBPROCESS_SAMPLE)
-def test_rule_through_subprocess(tmp_path, name):
-    _, data, table, key, _ = CASES[CASE_IDS.index(name)]
-    f = tmp_path / "scene.toml"
-    f.write_text(toml_text(data))
-    out = tmp_path / "out.png"
-    p = _run_cli("render", f, "-o", out)
-    assert_one_line_error(p.returncode, p.stderr, out, f"{f}: [{table}] {key}: ")
-
-
-def test_subprocess_bad_files_and_output(tmp_path):
-    bad = tmp_path / "bad.toml"
-    bad.write_text("[target\nwidth = 8\n")
-    good = tmp_path / "good.toml"
-    good.write_text(toml_text(BASE))
-    out = tmp_path / "out.png"
-    for args, fragment in (((bad, "-o", out), "malformed TOML"),
-                           ((tmp_path / "missing.toml", "-o", out), "file not found"),
-                           ((tmp_path, "-o", out), "directory"),
-                           ((good, "-o", tmp_path / "missing" / "out.png"), "does not exist")):
-        p = _run_cli("render", *args)
-        assert_one_line_error(p.returncode, p.stderr, Path(args[-1]), fragment)
