@@ -7,17 +7,16 @@ without changing its exit code, and `--quiet` silences them.
 """
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from app import cli
-from app.diagnostics import diagnose, explain
+from app.diagnostics import diagnose
 from app.scene import load_scene
 
 from app.resources import ROOT
+
 LAB = ROOT / "assets" / "scenes" / "lab"
 TERRAIN = LAB / "terrain_gouraud.toml"
 
@@ -368,33 +367,45 @@ def test_explain_bad_scene(tmp_path, capsys):
     assert rc == 2 and "[material] colour" in err
 
 
-def test_explain_terrain_text_is_the_function_output(capsys):
-    rc, out, _ = run_explain([TERRAIN], capsys)
-    assert out == explain(load_scene(TERRAIN))
+def test_explain_needs_no_gl(monkeypatch, capsys):
+    """explain reads the scene and prints; it must work where no GL context can be made."""
+    import moderngl
+
+    import app.gl.contexts as contexts
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("explain tried to create a GL context")
+    for name in ("create_context", "create_egl_context", "create_osmesa_context", "create_window"):
+        monkeypatch.setattr(contexts, name, refuse)
+    for name in ("create_context", "create_standalone_context"):
+        monkeypatch.setattr(moderngl, name, refuse)
+    rc, out, err = run_explain([TERRAIN], capsys)
+    assert (rc, err) == (0, "") and "#define LIGHT_COUNT 3" in out
 
 
 # --- render prints the warnings, exit code stays 0 ------------------------------------------------------
 
-def render_cli(*args):
-    p = subprocess.run([sys.executable, "-m", "app", "render", *map(str, args)], cwd=ROOT,
-                       capture_output=True, text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+def render_cli(capsys, *args):
+    """`render` through app.cli.main: (exit code, stdout, stderr)."""
+    rc = cli.main(["render", *map(str, args)])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
 
 
-def test_render_warns_on_stderr_and_quiet_silences(scene_file, tmp_path):
+def test_render_warns_on_stderr_and_quiet_silences(scene_file, tmp_path, capsys):
     path = scene_file(scene_text(fvf="xyz|diffuse", normals=""))
     out = tmp_path / "out.png"
-    rc, stdout, stderr = render_cli(path, "-o", out, "--device", "software")
+    rc, stdout, stderr = render_cli(capsys, path, "-o", out, "--device", "software")
     assert rc == 0, stderr
     assert out.is_file()
     assert stderr.splitlines() == [l for l in stderr.splitlines() if l.startswith(f"warning: {path}: ")]
     assert f"warning: {path}: draw[0]: " in stderr and "add normal to fvf" in stderr
     out.unlink()
-    rc, stdout, stderr = render_cli(path, "-o", out, "--device", "software", "--quiet")
+    rc, stdout, stderr = render_cli(capsys, path, "-o", out, "--device", "software", "--quiet")
     assert (rc, stderr) == (0, "")
     assert out.is_file()
 
 
-def test_render_of_a_sound_scene_prints_no_warning(scene_file, tmp_path):
-    rc, _, stderr = render_cli(scene_file(scene_text()), "-o", tmp_path / "ok.png", "--device", "software")
+def test_render_of_a_sound_scene_prints_no_warning(scene_file, tmp_path, capsys):
+    rc, _, stderr = render_cli(capsys, scene_file(scene_text()), "-o", tmp_path / "ok.png", "--device", "software")
     assert (rc, stderr) == (0, "")

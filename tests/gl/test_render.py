@@ -1,11 +1,9 @@
-"""Real frames through EGL and OSMesa, the render/shots commands, and the lab's terrain identity."""
+"""Real frames through EGL and OSMesa, the coverage read-back, static buffers, and the lab's terrain
+identity. The render and shots commands: tests/cli/test_render_command.py."""
 import dataclasses
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from PIL import Image
 
 from app.gl.contexts import ContextError, create_context
 from app.gl.renderer import Renderer
@@ -110,48 +108,18 @@ def test_static_buffers_equal_per_draw_upload(egl):
     assert len(r._static) == 0
 
 
-def run_app(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=300, **kw)
-
-
-def test_render_command_writes_rgba_png(tmp_path):
-    out = tmp_path / "t.png"
-    p = run_app("render", TERRAIN, "-o", out, "--width", 160, "--height", 120, "--backend", "egl")
-    assert p.returncode == 0, p.stderr
-    with Image.open(out) as im:
-        assert im.mode == "RGBA" and im.size == (160, 120)
-        img = np.asarray(im)
-    # top row is sky (the clear colour 0xFF303848), bottom row is lit terrain
-    assert tuple(img[0, 80]) == (0x30, 0x38, 0x48, 0xFF)
-    assert tuple(img[-1, 80]) != (0x30, 0x38, 0x48, 0xFF)
-    assert not list(tmp_path.glob(".*.tmp"))                 # the temporary file was renamed away
+def test_coverage_from_two_clears(egl):
+    """render_with_coverage: the pixels a draw wrote are exactly the lit half; the rest is the clear."""
+    img, cov, ms = Renderer(egl).render_with_coverage(parse_scene(TRIANGLE, "tri.toml"))
+    check_triangle(img)
+    assert ms > 0 and np.array_equal(cov, np.all(img == (255, 128, 64, 255), axis=2))
+    assert np.all(img[~cov] == (32, 32, 32, 255))
 
 
 def test_render_size_flags_follow_camera_aspect(egl):
     scene = load_scene(TERRAIN)
     small = scene.with_size(200, 100)
     assert small.projection[0, 0] == pytest.approx(scene.projection[1, 1] / 2.0)
-
-
-def test_shots_renders_each_scene_and_skips_bad_ones(tmp_path):
-    bad = tmp_path / "bad.toml"
-    bad.write_text("[material]\npower = 'high'\n")
-    good = ROOT / "assets" / "scenes" / "lab" / "terrain_flat.toml"
-    p = run_app("shots", good, bad, TERRAIN, "-o", tmp_path / "out", "--width", 64, "--height", 48)
-    assert p.returncode == 1
-    assert "[1/3]" in p.stdout and "[3/3]" in p.stdout
-    assert "[2/3] error:" in p.stderr and "[material] power: must be a number" in p.stderr
-    assert "Traceback" not in p.stderr
-    assert sorted(f.name for f in (tmp_path / "out" / "lab").iterdir()) == ["terrain_flat.png",
-                                                                          "terrain_gouraud.png"]
-
-
-def test_help_lists_every_command():
-    p = run_app("--help")
-    assert p.returncode == 0
-    for cmd in ("render", "shots", "diff"):
-        assert cmd in p.stdout
 
 
 @pytest.mark.parametrize("cull, expect", [
@@ -187,37 +155,9 @@ def test_renderer_sets_its_state_on_its_own_context():
         b.release()
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (("render", TERRAIN, "-o", "out.png", "--device", "fastest"), "argument --device: must be auto, software"),
-    (("render", TERRAIN), "the following arguments are required: -o/--output"),
-    (("render", TERRAIN, "-o", "out.png", "--width", "0"), "argument --width: must be in 1..16384"),
-    (("diff", "a.png", "b.png", "--max-diff", "-1"), "argument --max-diff: must be >= 0"),
-])
-def test_argument_errors_are_one_line_exit_2(tmp_path, args, fragment):
-    p = run_app(*args)
-    assert p.returncode == 2
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], p.stderr
-
-
-def test_render_refuses_a_folder_as_output_before_rendering(tmp_path):
-    p = run_app("render", TERRAIN, "-o", tmp_path)
-    assert p.returncode == 2 and p.stderr.strip() == f"error: {tmp_path}: is a folder; give a file name for the PNG"
-
-
 def test_device_index_out_of_range_is_named(egl):
     with pytest.raises(ContextError, match=r"--device 7: there are \d+ EGL devices"):
         create_context("auto", device="7")
-
-
-def test_shots_refuses_two_scenes_with_one_output(tmp_path):
-    (tmp_path / "a").mkdir()
-    (tmp_path / "b").mkdir()
-    for d in "ab":
-        (tmp_path / d / "x.toml").write_text("[target]\nwidth = 8\nheight = 8\n")
-    p = run_app("shots", tmp_path / "a" / "x.toml", tmp_path / "b" / "x.toml", "-o", tmp_path / "out")
-    assert p.returncode == 2 and "would overwrite the output of" in p.stderr
-    assert not list((tmp_path / "out").iterdir())
 
 
 def test_colour1_is_cs_times_s_alpha_included(egl):
