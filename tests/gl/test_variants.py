@@ -203,8 +203,11 @@ def test_keys_ignore_transforms_and_fixed_function_raster_state(rend):
     d = variant(render_state={"cullmode": "cw", "zfunc": "greater", "zwriteenable": False, "zenable": False})
     keys = {rend.variant_key(s, s.items[0]) for s in (a, b, c, d)}
     assert len(keys) == 1
-    for field in VariantKey.__dataclass_fields__:
-        assert field not in ("world", "view", "projection", "cullmode", "zfunc", "zenable", "zwriteenable")
+    # ...while the state that shapes the shader does change it (so the one key above is no accident)
+    for state in ({"specularenable": True}, {"shademode": "flat"}, {"normalizenormals": True},
+                  {"lighting": False}):
+        e = variant(render_state=state)
+        assert rend.variant_key(e, e.items[0]) not in keys, state
 
 
 # --- the assembled GLSL --------------------------------------------------------------------------------
