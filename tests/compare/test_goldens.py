@@ -1,7 +1,7 @@
 """Every scene under assets/scenes/ renders like its golden, within the fuzz measured for it.
 
 Tolerances and how they were measured: assets/golden/README.md. Regenerate goldens with
-`pytest tests/test_goldens.py --update-goldens` after an intended rendering change.
+`pytest tests/compare/test_goldens.py --update-goldens` after an intended rendering change.
 """
 from __future__ import annotations
 

@@ -183,8 +183,8 @@ CASES = [
     ("index-float", mutate(BASE, (D0 + ("indices",), [0, 1, 2.0])), "draw[0]", "indices", "integers"),
     ("index-count-not-multiple-of-3", mutate(BASE, (D0 + ("indices",), [0, 1, 2, 0])), "draw[0]", "indices",
      "multiple of 3"),
-    ("vertex-count-not-multiple-of-3", mutate(BASE, (D0, {"positions": [[0.0, 0.0, 1.0]] * 4})), "draw[0]",
-     "positions", "multiple of 3"),
+    ("vertex-count-not-multiple-of-3", mutate(BASE, (D0, {"positions": [[0.0, 0.0, 1.0]] * 5})), "draw[0]",
+     "positions", "multiple of 3"),                                           # 3k + 2 (the indices above: 3k + 1)
     ("strip-too-short", mutate(BASE, (D0, {"primitive": "trianglestrip", "positions": [[0.0, 0.0, 1.0]] * 2})),
      "draw[0]", "positions", "at least 3"),
     ("indices-empty", mutate(BASE, (D0 + ("indices",), [])), "draw[0]", "indices", "at least 3"),

@@ -6,6 +6,10 @@ temporary folder (the checkout itself is never touched), applies one mutation th
 A mutation finds its file by searching app/ and shaders/ for the snippet, which must occur exactly
 once, so the same list works on checkouts with different package layouts.
 
+Every mutation here changes what some output shows on llvmpipe. Left out because they cannot: NaN-making
+GLSL changes that llvmpipe's max() and comparisons swallow (normalize(0) unguarded, L = 0/0 for a light
+on a vertex, H = 0 normalised), and snippets whose change is the same value (pow(x, 0) = 1 for Power 0).
+
     python tests/tools/mutations.py CHECKOUT [--tests tests/] [--only NAME,...] [--json OUT.json]
     python tests/tools/mutations.py CHECKOUT --where        # where each snippet is, nothing run
 
@@ -50,12 +54,8 @@ MUTATIONS = [
       "LOCALVIEWER FALSE eye along +z"),
     M("glsl-no-ndoth-gate", "if (!(NdotH > 0.0)) return;", "if (false) return;",
       "specular where N·H <= 0 (Power 0 gives 1 there)"),
-    M("glsl-halfway-zero-unguarded", "if (!(dH > 0.0)) return;                    // light exactly",
-      "if (false) return;                    // light exactly", "H = 0 normalised into NaN"),
     M("glsl-reflect-sign", "vec3 R = 2.0 * NdotL * N - L;", "vec3 R = 2.0 * NdotL * N + L;",
       "the lecture's reflection vector wrong"),
-    M("glsl-light-at-vertex-nan", "L = d > 0.0 ? delta / d : vec3(0.0);", "L = delta / d;",
-      "0/0 when a light sits on a vertex"),
     M("glsl-range-cut-ge", "if (d > u_light_range[i]) return 0.0;", "if (d >= u_light_range[i]) return 0.0;",
       "a vertex exactly at Range cut off"),
     M("glsl-range-no-cut", "if (d > u_light_range[i]) return 0.0;", "if (d > 1e30) return 0.0;",
@@ -68,8 +68,6 @@ MUTATIONS = [
       "else spot = (rho - cone.y) / (cone.x - cone.y);", "Falloff exponent dropped"),
     M("glsl-spot-umbra-ge", "if (rho > cone.x) spot = 1.0;", "if (rho >= cone.x - 1e-4) spot = 1.0;",
       "inner cone a little too wide"),
-    M("glsl-normalize-unguarded", "N = len > 0.0 ? N / len : vec3(0.0);", "N = N / len;",
-      "normalize(0) = NaN for zero normals"),
     M("glsl-global-ambient-times-cd", "vec3 rgb = Ce.rgb + Ca.rgb * u_global_ambient.rgb",
       "vec3 rgb = Ce.rgb + Cd.rgb * u_global_ambient.rgb", "Ga multiplied by Cd instead of Ca"),
     M("glsl-alpha-from-ca", "color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);",
