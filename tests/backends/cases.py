@@ -45,7 +45,6 @@ class Case:
     pixel_tol: int = 1
     channels: tuple = (0, 1, 2, 3)        # which channels of the pixels are compared
     atol: float = ATOL
-    backends: tuple = ("gl", "gl-uber", "reference")
 
 
 def expect(item, colour0=None, colour1=None, rows=None) -> Vertices:

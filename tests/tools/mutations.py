@@ -12,6 +12,7 @@ on a vertex, H = 0 normalised), and snippets whose change is the same value (pow
 
     python tests/tools/mutations.py CHECKOUT [--tests tests/] [--only NAME,...] [--json OUT.json]
     python tests/tools/mutations.py CHECKOUT --where        # where each snippet is, nothing run
+    python tests/tools/mutations.py --table BEFORE.json AFTER.json   # the two kill sets side by side
 
 An unmutated baseline run comes first: if it fails, every "killed" would be meaningless, so the runner
 stops there. Exit code: 0 when every applicable mutation was killed, 1 when one survived, 2 on a
@@ -218,9 +219,28 @@ def run_pytest(root: Path, tests: list, timeout: float) -> tuple:
     return f"invalid (pytest exit {p.returncode})", dt, lines[-1] if lines else ""
 
 
+def table(before: Path, after: Path) -> int:
+    """Print a Markdown table of two runs' outcomes; exit 1 if a mutation killed before survives after."""
+    b, a = (json.loads(Path(p).read_text())["mutations"] for p in (before, after))
+    print("| mutation | killed before | killed after |\n| --- | --- | --- |")
+    lost = []
+    for m in MUTATIONS:
+        kb, ka = (r[m.name]["outcome"] == "killed" if m.name in r else None for r in (b, a))
+        print(f"| {m.name} | {'-' if kb is None else 'yes' if kb else 'no'} | {'-' if ka is None else 'yes' if ka else 'no'} |")
+        if kb and ka is False:
+            lost.append(m.name)
+    kills = [sum(r[n]["outcome"] == "killed" for n in r if n in {m.name for m in MUTATIONS}) for r in (b, a)]
+    missing = [m.name for m in MUTATIONS if m.name not in a or m.name not in b]
+    print(f"\nkilled: {kills[0]} before, {kills[1]} after; killed before but not after: {lost or 'none'}"
+          + (f"; not run in both: {missing}" if missing else ""))
+    return 1 if lost else 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("checkout", type=Path, help="a checkout of the project (its root folder)")
+    ap.add_argument("checkout", type=Path, nargs="?", help="a checkout of the project (its root folder)")
+    ap.add_argument("--table", nargs=2, type=Path, metavar=("BEFORE", "AFTER"),
+                    help="compare two --json results instead of running")
     ap.add_argument("--tests", nargs="+", default=["tests"], help="pytest selection (default: tests)")
     ap.add_argument("--only", default="", help="comma-separated mutation names")
     ap.add_argument("--json", type=Path, help="write the results here (updated after each mutation)")
@@ -228,6 +248,10 @@ def main(argv=None) -> int:
     ap.add_argument("--where", action="store_true", help="only show where each snippet is")
     ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run")
     args = ap.parse_args(argv)
+    if args.table:
+        return table(*args.table)
+    if args.checkout is None:
+        ap.error("give a checkout (or --table BEFORE AFTER)")
     root = args.checkout.resolve()
     chosen = [m for m in MUTATIONS if not args.only or m.name in args.only.split(",")]
     if args.only and len(chosen) != len(set(args.only.split(","))):
