@@ -107,8 +107,8 @@ def test_reference_refuses_a_missing_output_folder(cli, lit_scene, tmp_path):
 def test_check_exits_1_outside_tolerance(lit_scene, monkeypatch, capsys):
     import app.reference as reference
 
-    def shifted(scene):
-        img, cov = render(scene)
+    def shifted(scene, *args, **kwargs):
+        img, cov = render(scene, *args, **kwargs)
         return np.roll(img, 3, axis=1), np.roll(cov, 3, axis=1)
     monkeypatch.setattr(reference, "render", shifted)
     args = argparse.Namespace(scene=str(lit_scene), json=True, width=None, height=None, backend="egl",

@@ -4,7 +4,8 @@ Each mutation replaces one snippet of code with a plausible mistake. The runner 
 temporary folder (the checkout itself is never touched), applies one mutation there, runs
 `pytest -x -q` on the chosen tests and records whether the suite failed (killed) or passed (survived).
 A mutation finds its file by searching app/ and shaders/ for the snippet, which must occur exactly
-once, so the same list works on checkouts with different package layouts.
+once, so the same list works on checkouts with different package layouts; where a later version writes
+the same line differently, an alternative snippet stands for the same mistake there.
 
 Every mutation here changes what some output shows on llvmpipe. Left out because they cannot: NaN-making
 GLSL changes that llvmpipe's max() and comparisons swallow (normalize(0) unguarded, L = 0/0 for a light
@@ -38,15 +39,18 @@ class Mutation:
     find: str         # exact text, unique in app/**/*.py and shaders/*
     replace: str
     bug: str          # the mistake it stands for
+    alt: tuple = ()   # (find, replace) pairs for the same mistake where the code reads differently
+
+    def pairs(self) -> tuple:
+        return ((self.find, self.replace),) + self.alt
 
 
 M = Mutation
 MUTATIONS = [
     # --- GL lighting (shaders/d3d9_lighting.glsl) ---------------------------------------------------
-    M("glsl-ambient-unattenuated", "s.ambient += u_light_ambient[i].rgb * scale;",
-      "s.ambient += u_light_ambient[i].rgb;", "light ambient not scaled by Atten·Spot"),
-    M("glsl-diffuse-abs-ndotl", "s.diffuse += u_light_diffuse[i].rgb * (max(NdotL, 0.0) * scale);",
-      "s.diffuse += u_light_diffuse[i].rgb * (abs(NdotL) * scale);", "back faces lit (|N·L|)"),
+    M("glsl-ambient-unattenuated", "u_light_ambient[i].rgb * scale", "u_light_ambient[i].rgb",
+      "light ambient not scaled by Atten·Spot"),
+    M("glsl-diffuse-abs-ndotl", "max(NdotL, 0.0) * scale", "abs(NdotL) * scale", "back faces lit (|N·L|)"),
     M("glsl-specular-without-ndotl-gate", "if (!STATE_SPECULAR || !(NdotL > 0.0)) return;",
       "if (!STATE_SPECULAR) return;", "specular where N·L <= 0"),
     M("glsl-localviewer-sign", "E = dP > 0.0 ? -P / dP : vec3(0.0);", "E = dP > 0.0 ? P / dP : vec3(0.0);",
@@ -69,8 +73,8 @@ MUTATIONS = [
       "else spot = (rho - cone.y) / (cone.x - cone.y);", "Falloff exponent dropped"),
     M("glsl-spot-umbra-ge", "if (rho > cone.x) spot = 1.0;", "if (rho >= cone.x - 1e-4) spot = 1.0;",
       "inner cone a little too wide"),
-    M("glsl-global-ambient-times-cd", "vec3 rgb = Ce.rgb + Ca.rgb * u_global_ambient.rgb",
-      "vec3 rgb = Ce.rgb + Cd.rgb * u_global_ambient.rgb", "Ga multiplied by Cd instead of Ca"),
+    M("glsl-global-ambient-times-cd", "Ce.rgb + Ca.rgb * u_global_ambient.rgb", "Ce.rgb + Cd.rgb * u_global_ambient.rgb",
+      "Ga multiplied by Cd instead of Ca"),
     M("glsl-alpha-from-ca", "color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);",
       "color0 = clamp(vec4(rgb, Ca.a), 0.0, 1.0);", "colour0 alpha from the ambient source"),
     M("glsl-specular-off-drops-vertex-specular", ": vspecular;\n}", ": vec4(0.0);\n}",
@@ -80,7 +84,9 @@ MUTATIONS = [
     M("glsl-color2-source-reads-color1", "(source == SOURCE_COLOR2 ? color2 : material)",
       "(source == SOURCE_COLOR2 ? color1 : material)", "COLOR2 source reads the diffuse"),
     M("glsl-ambient-sum-unclamped", "s.ambient = finite3(s.ambient);", "s.ambient = s.ambient;",
-      "inf light sums give 0·inf = NaN"),
+      "inf light sums give 0·inf = NaN",
+      alt=(("s.ambient = finite3(s.ambient + finite3(u_light_ambient[i].rgb * scale));",
+            "s.ambient = s.ambient + u_light_ambient[i].rgb * scale;"),)),
     # --- GL transform and raster (shaders/d3d9.vert, app/gl/renderer.py) ----------------------------
     M("vert-diffuse-no-swizzle", "vec4 vdiffuse = in_diffuse.bgra;", "vec4 vdiffuse = in_diffuse.rgba;",
       "D3DCOLOR bytes read as RGBA"),
@@ -93,18 +99,21 @@ MUTATIONS = [
       "gl_Position = vec4(clip.x,", "no half-pixel shift in x"),
     M("vert-half-pixel-y-sign", "-clip.y + clip.w * u_pixel_offset.y,", "-clip.y - clip.w * u_pixel_offset.y,",
       "half-pixel shift in y the wrong way"),
-    M("gl-provoking-last", "ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION",
-      "ctx.provoking_vertex = moderngl.LAST_VERTEX_CONVENTION", "FLAT takes GL's last vertex"),
+    M("gl-provoking-last", "ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION\n",
+      "ctx.provoking_vertex = moderngl.LAST_VERTEX_CONVENTION\n", "FLAT takes GL's last vertex"),
     M("gl-cull-mapping-swapped", 'ctx.cull_face = "back" if st.cullmode == "ccw" else "front"',
       'ctx.cull_face = "front" if st.cullmode == "ccw" else "back"', "CULL_CCW culls the clockwise side"),
     M("gl-lessequal-as-less", '"lessequal": "<=",', '"lessequal": "<",', "LESSEQUAL mapped to GL_LESS"),
-    M("gl-attenuation-order", "(L.attenuation0, L.attenuation1, L.attenuation2)",
-      "(L.attenuation0, L.attenuation2, L.attenuation1)", "attenuation1 and 2 swapped in the uniforms"),
+    M("gl-attenuation-order", 'u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation1, L.attenuation2)',
+      'u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation2, L.attenuation1)',
+      "attenuation1 and 2 swapped in the uniforms"),
     # --- D3D types shared by both renderers (app/d3d) -------------------------------------------------
     M("d3d-normal-matrix-no-transpose", "return np.linalg.inv(m3).T", "return np.linalg.inv(m3)",
-      "inverse instead of inverse-transpose"),
+      "inverse instead of inverse-transpose",
+      alt=(("return np.linalg.inv(m).T[:3, :3]", "return np.linalg.inv(m)[:3, :3]"),)),
     M("d3d-singular-fallback-identity", "        return m3.copy()\n    return np.linalg.inv(m3).T",
-      "        return np.identity(3)\n    return np.linalg.inv(m3).T", "singular World·View: identity"),
+      "        return np.identity(3)\n    return np.linalg.inv(m3).T", "singular World·View: identity",
+      alt=(("        return m[:3, :3].copy()\n", "        return np.identity(3)\n"),)),
     M("d3d-rgba-unswizzled", "return bgra[:, [2, 1, 0, 3]]", "return bgra[:, [0, 1, 2, 3]]",
       "the reference reads D3DCOLOR bytes as RGBA"),
     M("d3d-color2-fallback-missing", 'if src == "color2" and state.colorvertex and fvf.specular:',
@@ -130,7 +139,8 @@ MUTATIONS = [
       "eye vector points away from the eye"),
     M("ref-alpha-from-ca", "c0[3] = Cd[3]", "c0[3] = Ca[3]", "colour0 alpha from the ambient source"),
     M("ref-specularenable-ignored", "c1 = _mul(Cs, S) if state.specularenable else vertex_spec",
-      "c1 = _mul(Cs, S)", "SPECULARENABLE FALSE still lights colour1"),
+      "c1 = _mul(Cs, S)", "SPECULARENABLE FALSE still lights colour1",
+      alt=(("    if state.specularenable:     # colour1.a is Cs.a", "    if True:     # colour1.a is Cs.a"),)),
     M("ref-global-ambient-times-cd", "c0[:3] = Ce[:3] + Ca[:3] * Ga[:3]", "c0[:3] = Ce[:3] + Cd[:3] * Ga[:3]",
       "Ga multiplied by Cd instead of Ca"),
     M("ref-power-zero-ungated", "factor = lit.astype(np.float64)", "factor = np.ones(n)",
@@ -189,11 +199,17 @@ def source_files(root: Path):
 
 
 def locate(root: Path, m: Mutation) -> tuple:
-    """(path, count in that file, total count over all files) of the mutation's snippet."""
-    hits = [(p, p.read_text(encoding="utf-8").count(m.find)) for p in source_files(root)]
-    hits = [(p, n) for p, n in hits if n]
-    total = sum(n for _, n in hits)
-    return (hits[0][0] if hits else None), total
+    """(path, (find, replace), total count) for the first of the mutation's snippets found exactly once;
+    else (None, None, count of the first snippet)."""
+    texts = {p: p.read_text(encoding="utf-8") for p in source_files(root)}
+    first_total = None
+    for find, replace in m.pairs():
+        hits = [(p, t.count(find)) for p, t in texts.items() if find in t]
+        total = sum(n for _, n in hits)
+        first_total = total if first_total is None else first_total
+        if total == 1:
+            return hits[0][0], (find, replace), 1
+    return None, None, first_total
 
 
 def copy_checkout(src: Path, dst: Path) -> None:
@@ -260,15 +276,16 @@ def main(argv=None) -> int:
         return 2
 
     located = {m.name: locate(root, m) for m in chosen}
-    bad = [(m.name, located[m.name][1]) for m in chosen if located[m.name][1] != 1]
+    bad = [(m.name, located[m.name][2]) for m in chosen if located[m.name][0] is None]
     if args.where:
         for m in chosen:
-            path, total = located[m.name]
-            print(f"{m.name:42s} {total} x {path.relative_to(root) if path else '-'}")
+            path, pair, total = located[m.name]
+            which = "" if pair is None or pair == m.pairs()[0] else f" (alternative {m.pairs().index(pair)})"
+            print(f"{m.name:42s} {total} x {path.relative_to(root) if path else '-'}{which}")
         return 2 if bad else 0
     for name, total in bad:
         print(f"{name}: snippet found {total} times (must be exactly once)", file=sys.stderr)
-    chosen = [m for m in chosen if located[m.name][1] == 1]
+    chosen = [m for m in chosen if located[m.name][0] is not None]
 
     results = {"checkout": str(root), "tests": args.tests, "mutations": {},
                "unlocated": {name: total for name, total in bad}}
@@ -292,10 +309,11 @@ def main(argv=None) -> int:
         for m in chosen:
             work = Path(tmp) / m.name
             copy_checkout(root, work)
-            path = work / located[m.name][0].relative_to(root)
+            source, (find, replace), _ = located[m.name]
+            path = work / source.relative_to(root)
             text = path.read_text(encoding="utf-8")
             path.unlink()                      # a new file: never write through to the original
-            path.write_text(text.replace(m.find, m.replace, 1), encoding="utf-8")
+            path.write_text(text.replace(find, replace, 1), encoding="utf-8")
             outcome, dt, first = run_pytest(work, args.tests, args.timeout)
             shutil.rmtree(work)
             results["mutations"][m.name] = {"outcome": outcome, "seconds": round(dt, 1), "first_failure": first,
