@@ -38,20 +38,20 @@ def read_bytes(path, limit: int, what: str = "file") -> bytes:
         # O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer, forever.
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except IsADirectoryError:
-        raise PathError(f"{shown(path)}: is a directory, not a {what}") from None
+        raise PathError(f"{shown(path)}: is a directory, not {_a(what)}") from None
     try:
         st = os.fstat(fd)
         if stat.S_ISDIR(st.st_mode):
-            raise PathError(f"{shown(path)}: is a directory, not a {what}")
+            raise PathError(f"{shown(path)}: is a directory, not {_a(what)}")
         if not stat.S_ISREG(st.st_mode):
-            raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give a {what}")
+            raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give {_a(what)}")
         if st.st_size > limit:
-            raise PathError(f"{shown(path)}: {st.st_size} bytes; a {what} may have at most {limit} bytes")
+            raise PathError(f"{shown(path)}: {st.st_size} bytes; {_a(what)} may have at most {limit} bytes")
         os.set_blocking(fd, True)
         with os.fdopen(fd, "rb", closefd=False) as f:
             data = f.read(limit + 1)
         if len(data) > limit:   # it grew while we read it
-            raise PathError(f"{shown(path)}: more than {limit} bytes; a {what} may have at most {limit} bytes")
+            raise PathError(f"{shown(path)}: more than {limit} bytes; {_a(what)} may have at most {limit} bytes")
         return data
     finally:
         os.close(fd)
@@ -66,9 +66,14 @@ def check_regular_input(path, what: str = "file") -> None:
     except OSError as e:
         raise PathError(f"{shown(path)}: cannot read ({e.strerror})") from None
     if stat.S_ISDIR(st.st_mode):
-        raise PathError(f"{shown(path)}: is a directory, not a {what}")
+        raise PathError(f"{shown(path)}: is a directory, not {_a(what)}")
     if not stat.S_ISREG(st.st_mode):
-        raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give a {what}")
+        raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give {_a(what)}")
+
+
+def _a(what: str) -> str:
+    """'a scene file', 'an image'."""
+    return f"{'an' if what[:1] in 'aeiou' else 'a'} {what}"
 
 
 def _kind(mode: int) -> str:

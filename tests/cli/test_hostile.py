@@ -179,7 +179,7 @@ def save(im, fp, filename, *a, **k):
     count[0] += 1
     if count[0] == 3:
         fp.write(b"partial")
-        os.kill(os.getpid(), signal.{sig})
+        signal.raise_signal(signal.{sig})   # to this thread: handled before the next line
     return real(im, fp, filename, *a, **k)
 PngImagePlugin._save = save
 from PIL import Image
@@ -209,7 +209,7 @@ def test_signal_during_start_up_is_one_line(sig, code):
             "real = builtins.__import__\n"
             "def imp(name, *a, **k):\n"
             "    if name == 'numpy':\n"
-            f"        os.kill(os.getpid(), signal.{sig})\n"
+            f"        signal.raise_signal(signal.{sig})   # to this thread: handled before the next line\n"
             "    return real(name, *a, **k)\n"
             "builtins.__import__ = imp\n"
             "runpy.run_module('app', run_name='__main__')\n")
