@@ -9,13 +9,13 @@ bad scene through a real process).
 from __future__ import annotations
 
 import copy
-import json
 import math
 import os
 import re
 from pathlib import Path
 
 import pytest
+import tomli_w
 
 from app import d3d
 from app.cli import main
@@ -64,43 +64,20 @@ def mutate(base, *edits) -> dict:
 _BARE = re.compile(r"^[A-Za-z0-9_-]+$")
 
 
-def _key(k: str) -> str:
-    return k if _BARE.match(k) else json.dumps(k)
-
-
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{_key(k)} = {toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(type(v))
+def _tables(v) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
 
 
 def toml_text(data: dict) -> str:
-    """TOML for a scene dict: top-level tables as [t], arrays of tables as [[t]], the rest inline."""
-    lines = [f"{_key(k)} = {toml_value(v)}" for k, v in data.items()
-             if not isinstance(v, dict) and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))]
+    """A scene dict as TOML, the values written by tomli-w. Every array of tables is written as [[t]]
+    headers: tomli-w inlines short ones (`block = [{...}]`), and the loader needs the [[draw]] and
+    [[block]] headers to tell their file order."""
+    parts = [tomli_w.dumps({k: v for k, v in data.items() if not _tables(v)})]
     for k, v in data.items():
-        if isinstance(v, dict):
-            lines.append(f"[{_key(k)}]")
-            lines += [f"{_key(a)} = {toml_value(b)}" for a, b in v.items()]
-        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-            for t in v:
-                lines.append(f"[[{_key(k)}]]")
-                lines += [f"{_key(a)} = {toml_value(b)}" for a, b in t.items()]
-    return "\n".join(lines) + "\n"
+        for t in (v if _tables(v) else []):
+            parts.append(f"[[{k}]]\n" + tomli_w.dumps({a: b for a, b in t.items() if not isinstance(b, dict)}))
+            parts += [f"[{k}.{a}]\n" + tomli_w.dumps(b) for a, b in t.items() if isinstance(b, dict)]
+    return "\n".join(parts)
 
 
 def error_of(data, path="scene.toml") -> SceneError:
@@ -539,7 +516,7 @@ def test_heightmap_path_is_relative_to_the_scene(tmp_path):
 
 
 def test_toml_round_trip_of_the_helper(tmp_path):
-    """The TOML writer used by the CLI tests below writes what the loader reads back."""
+    """What tomli-w writes for the CLI tests below is what the loader reads back, file order included."""
     f = tmp_path / "s.toml"
     f.write_text(toml_text(BLOCKS))
     s = load_scene(f)
