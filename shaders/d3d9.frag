@@ -10,9 +10,21 @@
 
 #if SHADE_PERPIXEL
 in vec3 v_view_position;
+#if FVF_NORMAL
 in vec3 v_view_normal;
+#else
+#define v_view_normal vec3(0.0)
+#endif
+#if USES_COLOR1
 in vec4 v_diffuse;
+#else
+#define v_diffuse vec4(1.0)        // not read: no colour source takes the vertex diffuse
+#endif
+#if USES_COLOR2
 in vec4 v_specular;
+#else
+#define v_specular vec4(0.0)
+#endif
 #else
 SHADE_QUALIFIER in vec4 v_color0;
 SHADE_QUALIFIER in vec3 v_specular_add;   // colour1.rgb, or 0 without SPECULARENABLE (see d3d9.vert)

@@ -16,11 +16,6 @@ in vec4 in_diffuse;     // the D3DCOLOR's bytes as stored: b, g, r, a
 in vec4 in_specular;
 #endif
 
-uniform mat4 u_world_view;    // uploaded transposed, so `v * M` reads as D3D's row-vector v·M
-uniform mat3 u_normal_matrix; // inverse-transpose of World·View (3x3)
-uniform mat4 u_projection;
-uniform vec2 u_pixel_offset;  // (1/width, 1/height): D3D pixel centres sit on integers, GL's on +0.5
-
 #if SHADE_FLAT
 #define SHADE_QUALIFIER flat
 #else
@@ -28,16 +23,25 @@ uniform vec2 u_pixel_offset;  // (1/width, 1/height): D3D pixel centres sit on i
 #endif
 
 #if SHADE_PERPIXEL
+// Only what the fragment stage reads: N only with a normal, the vertex colours only where a colour
+// source takes them (USES_COLOR1/2), and, in a specialised variant, its lights' values as flat varyings
+// (v_light[], declared and copied by LIGHT_COPIES from app/gl/variants.py).
 out vec3 v_view_position;
+#if FVF_NORMAL
 out vec3 v_view_normal;
+#endif
+#if USES_COLOR1
 out vec4 v_diffuse;
+#endif
+#if USES_COLOR2
 out vec4 v_specular;
+#endif
 #else
 SHADE_QUALIFIER out vec4 v_color0;
-SHADE_QUALIFIER out vec4 v_color1;
 #endif
 #if FEEDBACK
-out vec4 v_clip;              // D3D's clip position, for ProcessVertices (`process`)
+out vec4 v_color1;            // colour1 (specular), read back with v_clip by ProcessVertices (`process`)
+out vec4 v_clip;              // D3D's clip position
 #endif
 #if !SHADE_PERPIXEL
 // What the output merge adds to colour0: colour1.rgb under SPECULARENABLE, else 0. Decided here, per
@@ -59,7 +63,7 @@ void main()
     // D3D9 transforms the whole 4-vector: clip = P4·Projection, and lighting uses P4.xyz / P4.w (the same
     // as P4.xyz, exactly, when World·View is affine and w is 1). A w of 0 keeps P finite (±FLT_MAX).
     vec4 P4 = vec4(in_position, 1.0) * u_world_view;
-    vec3 P = P4.w != 0.0 ? finite3(P4.xyz / P4.w) : sign(P4.xyz) * D3D_FLT_MAX;
+    vec3 P = P4.w != 0.0 ? bounded3(P4.xyz / P4.w) : sign(P4.xyz) * D3D_FLT_MAX;
     vec4 clip = P4 * u_projection;
 #endif
 #if FVF_NORMAL
@@ -80,14 +84,26 @@ void main()
 
 #if SHADE_PERPIXEL
     v_view_position = P;
+#if FVF_NORMAL
     v_view_normal = N;
-    v_diffuse = vdiffuse;
-    v_specular = vspecular;
-#else
-    d3d_lighting(P, N, vdiffuse, vspecular, v_color0, v_color1);
-    v_specular_add = STATE_SPECULAR ? v_color1.rgb : vec3(0.0);
 #endif
-
+#if USES_COLOR1
+    v_diffuse = vdiffuse;
+#endif
+#if USES_COLOR2
+    v_specular = vspecular;
+#endif
+#ifdef LIGHT_COPIES
+    LIGHT_COPIES
+#endif
+#else
+    vec4 color1;
+    d3d_lighting(P, N, vdiffuse, vspecular, v_color0, color1);
+    v_specular_add = STATE_SPECULAR ? color1.rgb : vec3(0.0);
+#if FEEDBACK
+    v_color1 = color1;
+#endif
+#endif
 #if FEEDBACK
     v_clip = clip;
 #endif

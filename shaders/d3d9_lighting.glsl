@@ -1,9 +1,16 @@
 // Direct3D 9 fixed-function lighting (../shared/spec/d3d9-lighting.md), in view space.
 //
 // One source serves both kinds of variant. A specialised variant gets its state as #defines from the
-// variant key (app/variants.py), so every `if` below on a state folds to a constant and the light list
-// is unrolled into exactly the calls its lights need. The uber variant (UBER 1) reads the same states
-// from uniforms and loops over all eight lights with runtime branches.
+// variant key (app/gl/variants.py), so every `if` below on a state folds to a constant and the light list
+// is unrolled into exactly the calls its lights need (the lights that reach the draw, by type). The uber
+// variant (UBER 1) reads the same states from the Draw block and loops over all eight lights with
+// runtime branches.
+//
+// Values come in two std140 uniform blocks, written by the renderer only when they change: Lights (the
+// lights that reach the draw, in slot order) and Draw (transforms, material, D3DRS_AMBIENT and what is
+// constant per draw, such as Ce + Ca·Ga). A specialised per-pixel fragment stage may read its lights'
+// values from flat varyings instead (LIGHT0..LIGHT7, defined by app/gl/variants.py): the same values,
+// passed through unchanged by the vertex stage.
 
 #define LIGHT_DIRECTIONAL 0
 #define LIGHT_POINT 1
@@ -12,40 +19,51 @@
 #define SOURCE_COLOR1 1
 #define SOURCE_COLOR2 2
 
-// D3DMATERIAL9 and D3DRS_AMBIENT (as a colour).
-uniform vec4 u_mat_diffuse;
-uniform vec4 u_mat_ambient;
-uniform vec4 u_mat_specular;
-uniform vec4 u_mat_emissive;
-uniform float u_mat_power;
-uniform vec4 u_global_ambient;
+// One D3DLIGHT9, moved to view space on the CPU (float64, then float32).
+struct Light {
+    vec4 diffuse;       // rgb used
+    vec4 specular;      // rgb used (Specular.a plays no part)
+    vec4 ambient;       // rgb used
+    vec4 position;      // xyz: view space; w: Range
+    vec4 direction;     // xyz: view space, unit length, where the light points; w: Falloff
+    vec4 attenuation;   // Attenuation0, 1, 2
+    vec4 cone;          // cos(Theta/2), cos(Phi/2)
+};
 
-// The enabled D3DLIGHT9s in index order, moved to view space on the CPU (float64, then float32).
-uniform vec4 u_light_diffuse[8];
-uniform vec4 u_light_specular[8];
-uniform vec4 u_light_ambient[8];
-uniform vec3 u_light_position[8];    // view space
-uniform vec3 u_light_direction[8];   // view space, unit length: where the light points
-uniform float u_light_range[8];
-uniform vec3 u_light_attenuation[8]; // attenuation0, 1, 2
-uniform vec3 u_light_spot[8];        // cos(theta/2), cos(phi/2), falloff
+layout(std140) uniform Lights {
+    Light u_light[8];
+    ivec4 u_light_type[2];      // uber: the type of slot i is u_light_type[i / 4][i % 4]
+    int u_light_count;          // uber
+};
+
+layout(std140) uniform Draw {
+    mat4 u_world_view;          // uploaded transposed, so `v * M` reads as D3D's row-vector v·M
+    mat4 u_projection;
+    mat3 u_normal_matrix;       // upper-left 3x3 of the inverse-transpose of the 4x4 World·View (CPU)
+    vec4 u_mat_diffuse;         // D3DMATERIAL9
+    vec4 u_mat_ambient;
+    vec4 u_mat_specular;
+    vec4 u_mat_emissive;
+    vec4 u_global_ambient;      // D3DRS_AMBIENT as a colour (Ga)
+    vec4 u_base_color;          // Ce + Ca·Ga, folded on the CPU, for Ca and Ce both from the material
+    vec2 u_pixel_offset;        // (1/width, 1/height): D3D pixel centres sit on integers, GL's on +0.5
+    float u_mat_power;
+    int u_lighting;             // uber only, from here on
+    int u_specular;
+    int u_reflect;
+    int u_localviewer;
+    int u_normalizenormals;
+    int u_has_normal;
+    ivec4 u_sources;            // diffuse, specular, ambient, emissive material sources
+};
 
 #if UBER
-uniform int u_light_count;
-uniform int u_light_type[8];
-uniform bool u_lighting;
-uniform bool u_specular;
-uniform bool u_reflect;
-uniform bool u_localviewer;
-uniform bool u_normalizenormals;
-uniform bool u_has_normal;
-uniform ivec4 u_sources;             // diffuse, specular, ambient, emissive material sources
-#define STATE_LIGHTING u_lighting
-#define STATE_SPECULAR u_specular
-#define STATE_REFLECT u_reflect
-#define STATE_LOCALVIEWER u_localviewer
-#define STATE_NORMALIZE u_normalizenormals
-#define STATE_HAS_NORMAL u_has_normal
+#define STATE_LIGHTING (u_lighting != 0)
+#define STATE_SPECULAR (u_specular != 0)
+#define STATE_REFLECT (u_reflect != 0)
+#define STATE_LOCALVIEWER (u_localviewer != 0)
+#define STATE_NORMALIZE (u_normalizenormals != 0)
+#define STATE_HAS_NORMAL (u_has_normal != 0)
 #define SOURCES u_sources
 #else
 #define STATE_LIGHTING bool(LIGHTING)
@@ -55,6 +73,32 @@ uniform ivec4 u_sources;             // diffuse, specular, ambient, emissive mat
 #define STATE_NORMALIZE bool(NORMALIZENORMALS)
 #define STATE_HAS_NORMAL bool(FVF_NORMAL)
 #define SOURCES ivec4(DIFFUSE_SOURCE, SPECULAR_SOURCE, AMBIENT_SOURCE, EMISSIVE_SOURCE)
+#endif
+
+// Where light i's values are read: the Lights block, unless the variant placed them in flat varyings.
+#ifndef LIGHT0
+#define LIGHT0 u_light[0]
+#endif
+#ifndef LIGHT1
+#define LIGHT1 u_light[1]
+#endif
+#ifndef LIGHT2
+#define LIGHT2 u_light[2]
+#endif
+#ifndef LIGHT3
+#define LIGHT3 u_light[3]
+#endif
+#ifndef LIGHT4
+#define LIGHT4 u_light[4]
+#endif
+#ifndef LIGHT5
+#define LIGHT5 u_light[5]
+#endif
+#ifndef LIGHT6
+#define LIGHT6 u_light[6]
+#endif
+#ifndef LIGHT7
+#define LIGHT7 u_light[7]
 #endif
 
 struct Sums { vec3 ambient; vec3 diffuse; vec3 specular; };
@@ -67,28 +111,32 @@ struct Sums { vec3 ambient; vec3 diffuse; vec3 specular; };
 #define D3D_FLT_MAX 3.402823466e+38
 float finite_rcp(float x) { return x > 0.0 ? min(1.0 / x, D3D_FLT_MAX) : D3D_FLT_MAX; }
 float finite_pow(float x, float y) { return min(pow(x, y), D3D_FLT_MAX); }
+vec3 bounded3(vec3 v) { return clamp(v, vec3(-D3D_FLT_MAX), vec3(D3D_FLT_MAX)); }
+#if GUARDS
 float finite1(float v) { return clamp(v, -D3D_FLT_MAX, D3D_FLT_MAX); }
-vec3 finite3(vec3 v) { return clamp(v, vec3(-D3D_FLT_MAX), vec3(D3D_FLT_MAX)); }
+vec3 finite3(vec3 v) { return bounded3(v); }
+#else
+// GUARDS 0: the CPU proved for this draw and these values that no product or sum of the light loop can
+// come near ±FLT_MAX (app/gl/variants.py, light_sums_bounded), so every clamp here would return its
+// argument unchanged: the variant leaves them out, and the bits are the same.
+float finite1(float v) { return v; }
+vec3 finite3(vec3 v) { return v; }
+#endif
 
 vec4 material_color(int source, vec4 material, vec4 color1, vec4 color2)
 {
     return source == SOURCE_COLOR1 ? color1 : (source == SOURCE_COLOR2 ? color2 : material);
 }
 
-// One light's contribution given its direction L (unit, towards the light) and Atten·Spot.
-void add_light(int i, vec3 P, vec3 N, vec3 L, float scale, inout Sums s)
+// One light's contribution given its direction L (unit, towards the light) and Atten·Spot. E, the unit
+// vector towards the eye, is the same for every light: d3d_lighting computes it once.
+void add_light(Light l, vec3 N, vec3 E, vec3 L, float scale, inout Sums s)
 {
-    s.ambient = finite3(s.ambient + finite3(u_light_ambient[i].rgb * scale));
+    s.ambient = finite3(s.ambient + finite3(l.ambient.rgb * scale));
     if (!STATE_HAS_NORMAL) return;                 // N = 0: no diffuse, no specular
     float NdotL = finite1(dot(N, L));              // |N| > 1 is allowed (NORMALIZENORMALS off)
-    s.diffuse = finite3(s.diffuse + finite3(u_light_diffuse[i].rgb * finite1(max(NdotL, 0.0) * scale)));
+    s.diffuse = finite3(s.diffuse + finite3(l.diffuse.rgb * finite1(max(NdotL, 0.0) * scale)));
     if (!STATE_SPECULAR || !(NdotL > 0.0)) return;
-    // Towards the eye: the eye sits at the view-space origin (LOCALVIEWER) or infinitely far down -z.
-    vec3 E = vec3(0.0, 0.0, -1.0);
-    if (STATE_LOCALVIEWER) {
-        float dP = length(P);
-        E = dP > 0.0 ? -P / dP : vec3(0.0);
-    }
     float factor;
     if (STATE_REFLECT) {                            // the lecture's Phong form: (E·R)^Power
         vec3 R = 2.0 * NdotL * N - L;
@@ -103,45 +151,46 @@ void add_light(int i, vec3 P, vec3 N, vec3 L, float scale, inout Sums s)
         if (!(NdotH > 0.0)) return;
         factor = u_mat_power == 0.0 ? 1.0 : finite_pow(NdotH, u_mat_power);
     }
-    s.specular = finite3(s.specular + finite3(u_light_specular[i].rgb * finite1(factor * scale)));
+    s.specular = finite3(s.specular + finite3(l.specular.rgb * finite1(factor * scale)));
 }
 
-void directional_light(int i, vec3 P, vec3 N, inout Sums s)
+void directional_light(Light l, vec3 P, vec3 N, vec3 E, inout Sums s)
 {
-    add_light(i, P, N, -u_light_direction[i], 1.0, s);
+    add_light(l, N, E, -l.direction.xyz, 1.0, s);
 }
 
 // Point and spot: direction and distance attenuation with Range as a hard cut.
-float distance_attenuation(int i, vec3 P, out vec3 L)
+float distance_attenuation(Light l, vec3 P, out vec3 L)
 {
-    vec3 delta = finite3(u_light_position[i] - P);
+    vec3 delta = finite3(l.position.xyz - P);
     float d = length(delta);
     L = d > 0.0 ? delta / d : vec3(0.0);           // a light exactly at the vertex lights no N·L
-    if (d > u_light_range[i]) return 0.0;
-    vec3 a = u_light_attenuation[i];
+    if (d > l.position.w) return 0.0;               // beyond Range
+    vec3 a = l.attenuation.xyz;
     return finite_rcp(a.x + a.y * d + a.z * d * d);  // a light on the vertex with a0 = 0: 1/0
 }
 
-void point_light(int i, vec3 P, vec3 N, inout Sums s)
+void point_light(Light l, vec3 P, vec3 N, vec3 E, inout Sums s)
 {
     vec3 L;
-    float atten = distance_attenuation(i, P, L);
-    if (atten > 0.0) add_light(i, P, N, L, atten, s);
+    float atten = distance_attenuation(l, P, L);
+    if (atten > 0.0) add_light(l, N, E, L, atten, s);
 }
 
-void spot_light(int i, vec3 P, vec3 N, inout Sums s)
+void spot_light(Light l, vec3 P, vec3 N, vec3 E, inout Sums s)
 {
     vec3 L;
-    float atten = distance_attenuation(i, P, L);
+    float atten = distance_attenuation(l, P, L);
     if (!(atten > 0.0)) return;
-    float rho = dot(-L, u_light_direction[i]);
-    vec3 cone = u_light_spot[i];                    // cos(theta/2) >= cos(phi/2)
+    float rho = dot(-L, l.direction.xyz);
+    vec2 cone = l.cone.xy;                          // cos(theta/2) >= cos(phi/2)
+    float falloff = l.direction.w;
     float spot;
     if (rho > cone.x) spot = 1.0;
     else if (rho <= cone.y) spot = 0.0;             // also theta == phi: a hard edge, no 0/0
-    else if (cone.z == 0.0) spot = 1.0;             // x^0 = 1, also at x = 0 (GLSL's pow(0, 0) is undefined)
-    else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), cone.z);
-    if (spot > 0.0) add_light(i, P, N, L, atten * spot, s);
+    else if (falloff == 0.0) spot = 1.0;            // x^0 = 1, also at x = 0 (GLSL's pow(0, 0) is undefined)
+    else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), falloff);
+    if (spot > 0.0) add_light(l, N, E, L, atten * spot, s);
 }
 
 // colour0 and colour1 of one vertex (or fragment, for perpixel) as D3D9 computes them, saturated.
@@ -157,13 +206,20 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
         float len = length(N);
         N = len > 0.0 ? N / len : vec3(0.0);        // normalize(vec3(0)) would be NaN; len = inf gives 0
     }
+    // Towards the eye: the eye sits at the view-space origin (LOCALVIEWER) or infinitely far down -z.
+    vec3 E = vec3(0.0, 0.0, -1.0);
+    if (STATE_SPECULAR && STATE_LOCALVIEWER) {
+        float dP = length(P);
+        E = dP > 0.0 ? -P / dP : vec3(0.0);
+    }
     Sums s = Sums(vec3(0.0), vec3(0.0), vec3(0.0));
 #if UBER
     for (int i = 0; i < 8; ++i) {
         if (i >= u_light_count) break;
-        if (u_light_type[i] == LIGHT_DIRECTIONAL) directional_light(i, P, N, s);
-        else if (u_light_type[i] == LIGHT_POINT) point_light(i, P, N, s);
-        else spot_light(i, P, N, s);
+        int type = u_light_type[i / 4][i % 4];
+        if (type == LIGHT_DIRECTIONAL) directional_light(u_light[i], P, N, E, s);
+        else if (type == LIGHT_POINT) point_light(u_light[i], P, N, E, s);
+        else spot_light(u_light[i], P, N, E, s);
     }
 #else
     LIGHT_CALLS
@@ -172,9 +228,10 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
     vec4 Cd = material_color(src.x, u_mat_diffuse, vdiffuse, vspecular);
     vec4 Cs = material_color(src.y, u_mat_specular, vdiffuse, vspecular);
     vec4 Ca = material_color(src.z, u_mat_ambient, vdiffuse, vspecular);
-    vec4 Ce = material_color(src.w, u_mat_emissive, vdiffuse, vspecular);
-    vec3 rgb = finite3(Ce.rgb + Ca.rgb * u_global_ambient.rgb + finite3(Ca.rgb * s.ambient)
-                       + finite3(Cd.rgb * s.diffuse));
+    // Ce + Ca·Ga is constant per draw when both come from the material: folded on the CPU.
+    vec3 base = src.z == SOURCE_MATERIAL && src.w == SOURCE_MATERIAL ? u_base_color.rgb
+              : material_color(src.w, u_mat_emissive, vdiffuse, vspecular).rgb + Ca.rgb * u_global_ambient.rgb;
+    vec3 rgb = finite3(base + finite3(Ca.rgb * s.ambient) + finite3(Cd.rgb * s.diffuse));
     color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);
     // colour1.a is the specular source's own alpha: the lights' Specular.a plays no part.
     color1 = STATE_SPECULAR ? clamp(vec4(finite3(Cs.rgb * s.specular), Cs.a), 0.0, 1.0) : vspecular;

@@ -1,15 +1,23 @@
 """The GL renderer: validated scene objects in, an 8-bit RGBA frame (top row first) out.
 
 It sets GL up the way D3D9 would draw: an offscreen framebuffer with a 24-bit depth buffer, the first
-vertex provoking flat shading, LESSEQUAL, D3D's cull and fill modes, and the shaders of app/variants.py
-(clip-space remap and half-pixel shift in the vertex shader). Vertex streams go to GL as the bytes of
+vertex provoking flat shading (GL's last everywhere else, where it changes nothing), LESSEQUAL, D3D's
+cull and fill modes, and the shaders of app/gl/variants.py (clip-space remap and half-pixel shift in
+the vertex shader). Vertex streams go to GL as the bytes of
 the D3D FVF vertices, unconverted.
+
+An unchanged frame costs no more than its draw calls. A frame is turned into a plan once (plan_frame):
+per draw its program, its vertex array (built once per program and buffers, kept with the buffers),
+its render state, and the bytes of its two uniform blocks (std140: the lights that reach it, and its
+transforms, material and per-draw constants). Drawing the same scene again replays the plan: a block is
+written only when its bytes differ from what its buffer holds, a GL state only when it changes.
 """
 from __future__ import annotations
 
 import ctypes
 import dataclasses
 import time
+from typing import Optional
 
 import moderngl
 import numpy as np
@@ -17,7 +25,8 @@ import numpy as np
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
 from .contexts import gl_proc_address, make_current
-from .variants import SOURCE_CODES, VariantKey, assemble
+from .variants import (LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, light_sums_bounded,
+                       lights_reaching, slot_order, view_box)
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}
@@ -26,29 +35,26 @@ DEPTH_FUNCS = {"never": "0", "less": "<", "equal": "==", "lessequal": "<=", "gre
 ATTRIBUTE_FORMATS = {"position": ("3f", "in_position"), "normal": ("3f", "in_normal"),
                      "diffuse": ("4f1", "in_diffuse"), "specular": ("4f1", "in_specular")}
 ATTRIBUTE_SIZES = {"3f": 12, "4f": 16, "4f1": 4}
-LIGHT_TYPE_CODES = {"directional": 0, "point": 1, "spot": 2}
 UPLOADS = ("up", "static")
 GL_FRONT_AND_BACK = 0x0408
 POLYGON_MODES = {"point": 0x1B00, "wireframe": 0x1B01, "solid": 0x1B02}   # D3DFILLMODE -> GL_POINT/LINE/FILL
+LIGHTS_BINDING, DRAW_BINDING = 0, 1      # uniform block binding points of "Lights" and "Draw"
+
+# std140 layouts of the two blocks (shaders/d3d9_lighting.glsl), in 4-byte words.
+LIGHT_WORDS = 28                         # struct Light: 7 vec4
+LIGHT_FIELD = {"diffuse": 0, "specular": 4, "ambient": 8, "position": 12, "range": 15, "direction": 16,
+               "falloff": 19, "attenuation": 20, "cone": 24}
+LIGHTS_TYPES, LIGHTS_COUNT, LIGHTS_WORDS = 8 * LIGHT_WORDS, 8 * LIGHT_WORDS + 8, 8 * LIGHT_WORDS + 12
+DRAW_FIELD = {"world_view": 0, "projection": 16, "normal_matrix": 32, "mat_diffuse": 44, "mat_ambient": 48,
+              "mat_specular": 52, "mat_emissive": 56, "global_ambient": 60, "base_color": 64,
+              "pixel_offset": 68, "mat_power": 70, "lighting": 71, "specular": 72, "reflect": 73,
+              "localviewer": 74, "normalizenormals": 75, "has_normal": 76, "sources": 80}
+DRAW_WORDS = 84
 
 
-def _mat4(m: np.ndarray) -> bytes:
-    """A D3D row-major matrix for GLSL's `v * M` (column-major storage = the transpose's rows)."""
-    return np.ascontiguousarray(np.asarray(m, dtype=np.float64).T, dtype="f4").tobytes()
-
-
-def _set(prog: moderngl.Program, name: str, value) -> None:
-    """Set a uniform the compiler kept; a specialised variant drops the ones it does not need."""
-    u = prog.get(name, None)
-    if u is None:
-        return
-    if isinstance(value, bytes):
-        u.write(value)
-    elif isinstance(value, np.ndarray):
-        value = value[: u.array_length]     # per-light arrays: the variant may keep fewer slots
-        u.write(np.ascontiguousarray(value, dtype="i4" if value.dtype.kind in "iub" else "f4").tobytes())
-    else:
-        u.value = value
+def _mat4(m: np.ndarray) -> np.ndarray:
+    """A D3D row-major matrix for GLSL's `v * M`: column-major storage is the transpose's rows."""
+    return np.asarray(m, dtype=np.float64).T.reshape(16)
 
 
 def polygon_mode_function(ctx: moderngl.Context):
@@ -79,46 +85,119 @@ def read_frame(fbo, size) -> np.ndarray:
     return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
 
 
-def apply_render_state(ctx: moderngl.Context, st: d3d.RenderState, fbo, polygon_mode) -> None:
-    """D3D9's cull, depth and fill states as GL state, for a clip space whose y is mirrored."""
-    if st.cullmode == "none":
-        ctx.disable(moderngl.CULL_FACE)
-    else:
-        # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen
-        # turning: D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
-        ctx.enable(moderngl.CULL_FACE)
-        ctx.front_face = "ccw"
-        ctx.cull_face = "back" if st.cullmode == "ccw" else "front"
-    if st.zenable:
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.depth_func = DEPTH_FUNCS[st.zfunc]
-    else:
-        ctx.disable(moderngl.DEPTH_TEST)
-    fbo.depth_mask = bool(st.zwriteenable)
-    polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES[st.fillmode])
+def raster_state(st: d3d.RenderState, shade: str) -> tuple:
+    """D3D9's cull, depth and fill states as the GL state they set, for a clip space whose y is mirrored:
+    (cull face or None, depth func or None, depth writes, polygon mode, provoking vertex)."""
+    # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen turning:
+    # D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
+    cull = None if st.cullmode == "none" else ("back" if st.cullmode == "ccw" else "front")
+    # Flat shading takes D3D9's first vertex. The provoking vertex changes nothing else (smooth varyings,
+    # and a per-pixel variant's flat light values, which every vertex carries alike), and llvmpipe draws
+    # faster with GL's default, the last vertex.
+    provoking = moderngl.FIRST_VERTEX_CONVENTION if shade == "flat" else moderngl.LAST_VERTEX_CONVENTION
+    return (cull, DEPTH_FUNCS[st.zfunc] if st.zenable else None, bool(st.zwriteenable),
+            POLYGON_MODES[st.fillmode], provoking)
 
 
-def light_uniforms(scene: Scene) -> dict:
-    """The enabled lights in index order, moved into view space by View (float64, then float32)."""
-    n = 8
-    u = {k: np.zeros((n, 4)) for k in ("u_light_diffuse", "u_light_specular", "u_light_ambient")}
-    u.update({k: np.zeros((n, 3)) for k in ("u_light_position", "u_light_direction", "u_light_attenuation",
-                                            "u_light_spot")})
-    u["u_light_range"] = np.zeros(n)
-    types = np.zeros(n, dtype=np.int32)
-    lights = d3d.view_lights(scene.lights, scene.view)
+def apply_raster_state(ctx, fbo, polygon_mode, state: tuple, current: Optional[tuple]) -> None:
+    """Set the GL state of raster_state() that differs from `current` (None: unknown, set all)."""
+    cull, depth, zwrite, fill, provoking = state
+    if current is None or current[0] != cull:
+        if cull is None:
+            ctx.disable(moderngl.CULL_FACE)
+        else:
+            ctx.enable(moderngl.CULL_FACE)
+            ctx.front_face = "ccw"
+            ctx.cull_face = cull
+    if current is None or current[1] != depth:
+        if depth is None:
+            ctx.disable(moderngl.DEPTH_TEST)
+        else:
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.depth_func = depth
+    if current is None or current[2] != zwrite:
+        fbo.depth_mask = zwrite
+    if current is None or current[3] != fill:
+        polygon_mode(GL_FRONT_AND_BACK, fill)
+    if current is None or current[4] != provoking:
+        ctx.provoking_vertex = provoking
+
+
+def apply_render_state(ctx, st: d3d.RenderState, fbo, polygon_mode) -> None:
+    """All of D3D9's cull, depth and fill states at once, the first vertex provoking (as the legacy
+    renderer, which shades flat with glShadeModel, needs it for every draw)."""
+    apply_raster_state(ctx, fbo, polygon_mode, raster_state(st, "flat"), None)
+
+
+def lights_block(lights: list) -> bytes:
+    """The Lights block for `lights` (ViewLights in slot order): values float64 -> float32."""
+    w = np.zeros(LIGHTS_WORDS, dtype=np.float64)
+    types = np.zeros(8, dtype=np.int32)
     for i, v in enumerate(lights):
-        L = v.light
-        types[i] = LIGHT_TYPE_CODES[L.type]
-        u["u_light_diffuse"][i], u["u_light_specular"][i], u["u_light_ambient"][i] = L.diffuse, L.specular, L.ambient
-        u["u_light_position"][i] = v.position
-        u["u_light_direction"][i] = v.direction
-        u["u_light_range"][i] = L.range
-        u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation1, L.attenuation2)
-        u["u_light_spot"][i] = (v.cos_half_theta, v.cos_half_phi, L.falloff)
-    u["u_light_type"] = types
-    u["u_light_count"] = len(lights)
-    return u
+        L, b, f = v.light, i * LIGHT_WORDS, LIGHT_FIELD
+        w[b + f["diffuse"]: b + f["diffuse"] + 4] = L.diffuse
+        w[b + f["specular"]: b + f["specular"] + 4] = L.specular
+        w[b + f["ambient"]: b + f["ambient"] + 4] = L.ambient
+        w[b + f["position"]: b + f["position"] + 3] = v.position
+        w[b + f["range"]] = L.range
+        w[b + f["direction"]: b + f["direction"] + 3] = v.direction
+        w[b + f["falloff"]] = L.falloff
+        w[b + f["attenuation"]: b + f["attenuation"] + 3] = (L.attenuation0, L.attenuation1, L.attenuation2)
+        w[b + f["cone"]: b + f["cone"] + 2] = (v.cos_half_theta, v.cos_half_phi)
+        types[i] = LIGHT_TYPE_ORDER.index(L.type)
+    out = w.astype(np.float32)
+    ints = out.view(np.int32)
+    ints[LIGHTS_TYPES: LIGHTS_TYPES + 8] = types
+    ints[LIGHTS_COUNT] = len(lights)
+    return out.tobytes()
+
+
+def draw_block(scene: Scene, draw: Draw, world_view: np.ndarray, size) -> bytes:
+    """The Draw block of `draw`: transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float64 where
+    both come from the material) and, for the uber variant, the states the specialised ones bake in."""
+    w = np.zeros(DRAW_WORDS, dtype=np.float64)
+    f = DRAW_FIELD
+    m, st, fvf = scene.material, draw.render_state, draw.fvf
+    w[f["world_view"]: f["world_view"] + 16] = _mat4(world_view)
+    w[f["projection"]: f["projection"] + 16] = _mat4(scene.projection)
+    nm = d3d.normal_matrix(world_view)
+    for c in range(3):                                   # std140 mat3: three vec4-aligned columns
+        w[f["normal_matrix"] + 4 * c: f["normal_matrix"] + 4 * c + 3] = nm[:, c]
+    ga = d3d.d3dcolor_to_rgba([st.ambient])[0]
+    for name, value in (("mat_diffuse", m.diffuse), ("mat_ambient", m.ambient), ("mat_specular", m.specular),
+                        ("mat_emissive", m.emissive), ("global_ambient", ga)):
+        w[f[name]: f[name] + 4] = value
+    base = np.asarray(m.emissive[:3], np.float64) + np.asarray(m.ambient[:3], np.float64) * ga[:3]
+    w[f["base_color"]: f["base_color"] + 3] = np.clip(base, -d3d.FLT_MAX, d3d.FLT_MAX)
+    w[f["pixel_offset"]: f["pixel_offset"] + 2] = (1.0 / size[0], 1.0 / size[1])
+    w[f["mat_power"]] = m.power
+    with np.errstate(over="ignore"):
+        out = w.astype(np.float32)
+    ints = out.view(np.int32)
+    for name, value in (("lighting", st.lighting and not fvf.rhw), ("specular", st.specularenable),
+                        ("reflect", st.specular_model == "reflect"), ("localviewer", st.localviewer),
+                        ("normalizenormals", st.normalizenormals), ("has_normal", fvf.normal)):
+        ints[f[name]] = int(value)
+    ints[f["sources"]: f["sources"] + 4] = [SOURCE_CODES[d3d.material_source(st, which, fvf)]
+                                            for which in ("diffuse", "specular", "ambient", "emissive")]
+    return out.tobytes()
+
+
+def draw_variant(scene: Scene, scene_lights: list, draw: Draw, world_view, uber: bool) -> tuple:
+    """(VariantKey, the lights it evaluates in slot order) of one draw: no lights for pre-transformed or
+    unlit vertices; for the uber variant every enabled light; otherwise those that can reach the draw
+    (variants.lights_reaching), with the clamps left out where variants.light_sums_bounded allows."""
+    st = draw.render_state
+    if draw.fvf.rhw or not st.lighting:
+        lights = []
+    elif uber:
+        lights = scene_lights
+    else:
+        box = view_box(draw, world_view)
+        lights = lights_reaching(scene_lights, box)
+        guards = not light_sums_bounded(lights, draw, world_view, scene.material, box)
+        return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards), lights
+    return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
 
 
 def render_with_coverage(render, scene: Scene) -> tuple:
@@ -136,6 +215,28 @@ def render_with_coverage(render, scene: Scene) -> tuple:
     return img, np.all(first == img, axis=2), ms
 
 
+@dataclasses.dataclass
+class Step:
+    """One draw of a plan: everything its replay needs, nothing it must compute."""
+    draw: Draw
+    vao: moderngl.VertexArray
+    mode: int
+    count: int                                    # indices (or vertices) to draw: a stream's VAO outlives sizes
+    state: tuple                                  # raster_state()
+    blocks: tuple                                 # ((binding, block key, bytes), ...)
+    stream: Optional[tuple] = None                # per-draw upload: (vbo, ibo) to refill from draw
+
+
+@dataclasses.dataclass
+class Plan:
+    """A frame as GL calls: valid while scene, draws and options are the same objects."""
+    scene: Scene
+    draws: object
+    how: tuple                                    # (upload, uber, fbo, size)
+    clear: tuple
+    steps: list
+
+
 class Renderer:
     """Draws scenes with one moderngl context; compiled variants are cached by their key."""
 
@@ -144,11 +245,19 @@ class Renderer:
         self.programs: dict = {}
         self.compiles = 0
         self._fbo = None
-        self._static: dict = {}
-        self._frame = (None, [])           # (scene, its draws) for static buffers without draws=
+        self._static: dict = {}            # id(draw) -> (draw, (vbo, ibo)): static buffers
+        self._streams: list = []           # per-draw upload: one (vbo, ibo) per position in the frame
+        self._vaos: dict = {}              # (program, vbo, ibo) GL names -> VertexArray
+        self._blocks: dict = {}            # block key -> [uniform buffer, the bytes it holds]
+        self._frame = (None, [])           # (scene, its draws) when draw_frame is given no draws
+        self._plan: Optional[Plan] = None
         self.make_current()   # the state below belongs to this context, whatever was current before
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
         self._polygon_mode = polygon_mode_function(ctx)
+        # vec4 varyings between the stages, for the lights a per-pixel variant carries as flat varyings
+        info = ctx.info
+        self._varying_vec4s = min(int(info.get("GL_MAX_VERTEX_OUTPUT_COMPONENTS") or 64),
+                                  int(info.get("GL_MAX_FRAGMENT_INPUT_COMPONENTS") or 64)) // 4
 
     def make_current(self) -> None:
         """Every public call starts here: the state below belongs to this renderer's context."""
@@ -160,11 +269,16 @@ class Renderer:
         slot = (key, feedback)
         prog = self.programs.get(slot)
         if prog is None:
-            vs = assemble(key, "vert", feedback=feedback)
+            vs = assemble(key, "vert", feedback=feedback, varying_vec4s=self._varying_vec4s)
             if feedback:
                 prog = self.ctx.program(vertex_shader=vs, varyings=["v_color0", "v_color1", "v_clip"])
             else:
-                prog = self.ctx.program(vertex_shader=vs, fragment_shader=assemble(key, "frag"))
+                prog = self.ctx.program(vertex_shader=vs, fragment_shader=assemble(
+                    key, "frag", varying_vec4s=self._varying_vec4s))
+            for name, binding in (("Lights", LIGHTS_BINDING), ("Draw", DRAW_BINDING)):
+                block = prog.get(name, None)
+                if block is not None:
+                    block.binding = binding
             self.programs[slot] = prog
             self.compiles += 1
         return prog
@@ -174,46 +288,38 @@ class Renderer:
         return self.variant_key(scene, draw).label
 
     def variant_key(self, scene: Scene, draw: Draw, uber: bool = False) -> VariantKey:
-        return VariantKey.for_draw(draw.fvf, draw.render_state,
-                                   [s.light.type for s in scene.enabled_lights], uber=uber)
+        return draw_variant(scene, self._scene_lights(scene), draw, draw.world @ scene.view, uber)[0]
 
-    # --- uniforms ---------------------------------------------------------------------------------
+    @staticmethod
+    def _scene_lights(scene: Scene) -> list:
+        return slot_order(d3d.view_lights(scene.lights, scene.view))
 
-    def _uniforms(self, prog, scene: Scene, draw: Draw, lights: dict, key: VariantKey, size) -> None:
-        world_view = draw.world @ scene.view
-        _set(prog, "u_world_view", _mat4(world_view))
-        nm = np.ascontiguousarray(d3d.normal_matrix(world_view).T, dtype="f4")
-        _set(prog, "u_normal_matrix", nm.tobytes())
-        _set(prog, "u_projection", _mat4(scene.projection))
-        _set(prog, "u_pixel_offset", (1.0 / size[0], 1.0 / size[1]))
-        m, st = scene.material, draw.render_state
-        _set(prog, "u_mat_diffuse", tuple(m.diffuse))
-        _set(prog, "u_mat_ambient", tuple(m.ambient))
-        _set(prog, "u_mat_specular", tuple(m.specular))
-        _set(prog, "u_mat_emissive", tuple(m.emissive))
-        _set(prog, "u_mat_power", float(m.power))
-        _set(prog, "u_global_ambient", tuple(d3d.d3dcolor_to_rgba([st.ambient])[0]))
-        for name, value in lights.items():
-            if name not in ("u_light_type", "u_light_count"):
-                _set(prog, name, value)
-        if key.uber:
-            fvf = draw.fvf
-            _set(prog, "u_light_count", lights["u_light_count"])
-            _set(prog, "u_light_type", lights["u_light_type"])
-            _set(prog, "u_lighting", st.lighting and not fvf.rhw)   # XYZRHW is never lit
-            _set(prog, "u_specular", st.specularenable)
-            _set(prog, "u_reflect", st.specular_model == "reflect")
-            _set(prog, "u_localviewer", st.localviewer)
-            _set(prog, "u_normalizenormals", st.normalizenormals)
-            _set(prog, "u_has_normal", fvf.normal)
-            _set(prog, "u_sources", tuple(SOURCE_CODES[d3d.material_source(st, w, fvf)]
-                                          for w in ("diffuse", "specular", "ambient", "emissive")))
+    # --- uniform blocks ---------------------------------------------------------------------------
+
+    def _block(self, key, data: bytes) -> moderngl.Buffer:
+        """The uniform buffer `key`, holding `data` (written only when it held something else)."""
+        entry = self._blocks.get(key)
+        if entry is None:
+            entry = self._blocks[key] = [self.ctx.buffer(data), data]
+        elif entry[1] != data:
+            entry[0].write(data)
+            entry[1] = data
+        return entry[0]
+
+    def _bind_blocks(self, blocks) -> None:
+        for binding, key, data in blocks:
+            self._block(key, data).bind_to_uniform_block(binding)
 
     # --- vertex streams ---------------------------------------------------------------------------
 
     def _vertex_array(self, prog, draw: Draw, buffers):
-        """A VAO over the FVF bytes; attributes a variant does not read are skipped as padding."""
+        """The VAO of `prog` over `buffers`, made once (attributes the variant does not read are skipped
+        as padding) and released with the buffers."""
         vbo, ibo = buffers
+        key = (prog.glo, vbo.glo, 0 if ibo is None else ibo.glo)
+        vao = self._vaos.get(key)
+        if vao is not None:
+            return vao
         fmt, names = [], []
         for field in draw.vertices.dtype.names:
             f, name = ATTRIBUTE_FORMATS[field]
@@ -226,32 +332,53 @@ class Renderer:
                 names.append(name)
         content = [(vbo, " ".join(fmt), *names)]
         if ibo is None:
-            return self.ctx.vertex_array(prog, content)
-        return self.ctx.vertex_array(prog, content, index_buffer=ibo, index_element_size=2)
-
-    def _buffers(self, draw: Draw, upload: str):
-        if upload == "static":
-            hit = self._static.get(id(draw))
-            if hit is not None:
-                return hit[1]
-        vbo = self.ctx.buffer(draw.vertices.tobytes())
-        ibo = None if draw.indices is None else self.ctx.buffer(draw.indices.astype("<u2").tobytes())
-        if upload == "static":
-            self._static[id(draw)] = (draw, (vbo, ibo))   # keep draw alive so its id stays unique
-        return vbo, ibo
-
-    def _scene_draws(self, scene: Scene, upload: str) -> list:
-        """The frame's draws; for static buffers the last scene's are kept, so its blocks are made and
-        uploaded once."""
-        if upload != "static":
-            return frame_draws(scene)
-        if self._frame[0] is not scene:
-            self._frame = (scene, frame_draws(scene))
-        return self._frame[1]
+            vao = self.ctx.vertex_array(prog, content)
+        else:
+            vao = self.ctx.vertex_array(prog, content, index_buffer=ibo, index_element_size=2)
+        self._vaos[key] = vao
+        return vao
 
     @staticmethod
-    def _release_buffers(entry) -> None:
+    def _index_bytes(draw: Draw):
+        return draw.indices if draw.indices.dtype == np.dtype("<u2") else draw.indices.astype("<u2")
+
+    def _static_buffers(self, draw: Draw):
+        hit = self._static.get(id(draw))
+        if hit is not None:
+            return hit[1]
+        vbo = self.ctx.buffer(draw.vertices.tobytes())
+        ibo = None if draw.indices is None else self.ctx.buffer(self._index_bytes(draw).tobytes())
+        self._static[id(draw)] = (draw, (vbo, ibo))   # keep draw alive so its id stays unique
+        return vbo, ibo
+
+    def _stream(self, i: int, draw: Draw):
+        """Per-draw upload (DrawIndexedPrimitiveUP): the buffers of position i in the frame, refilled from
+        the draw's user memory on every draw (stream())."""
+        while len(self._streams) <= i:
+            self._streams.append([None, None])
+        pair = self._streams[i]
+        if pair[0] is None:
+            pair[0] = self.ctx.buffer(reserve=max(draw.vertices.nbytes, 4), dynamic=True)
+        if draw.indices is not None and pair[1] is None:
+            pair[1] = self.ctx.buffer(reserve=max(draw.indices.nbytes, 4), dynamic=True)
+        return pair[0], (pair[1] if draw.indices is not None else None)
+
+    def _fill_stream(self, draw: Draw, buffers) -> None:
+        vbo, ibo = buffers
+        vbo.orphan(draw.vertices.nbytes)
+        vbo.write(np.ascontiguousarray(draw.vertices))
+        if ibo is not None:
+            ibo.orphan(draw.indices.nbytes)
+            ibo.write(np.ascontiguousarray(self._index_bytes(draw)))
+
+    def _release_vaos(self, buffers) -> None:
+        names = {b.glo for b in buffers if b is not None}
+        for key in [k for k in self._vaos if k[1] in names or k[2] in names]:
+            self._vaos.pop(key).release()
+
+    def _release_buffers(self, entry) -> None:
         if entry is not None:
+            self._release_vaos(entry[1])
             for b in entry[1]:
                 if b is not None:
                     b.release()
@@ -261,6 +388,14 @@ class Renderer:
             self._release_buffers(entry)
         self._static.clear()
         self._frame = (None, [])
+        self._plan = None
+
+    def _scene_draws(self, scene: Scene) -> list:
+        """The frame's draws; the last scene's are kept, so its blocks are made (and, for static buffers,
+        uploaded) once."""
+        if self._frame[0] is not scene:
+            self._frame = (scene, frame_draws(scene))
+        return self._frame[1]
 
     # --- frames -----------------------------------------------------------------------------------
 
@@ -268,12 +403,35 @@ class Renderer:
         if self._fbo is not None:
             release_framebuffer(self._fbo)
             self._fbo = None
+            self._plan = None
 
     def _framebuffer(self, size):
         if self._fbo is None or self._fbo.size != size:
             self._release_framebuffer()
             self._fbo = offscreen_framebuffer(self.ctx, size)
         return self._fbo
+
+    def plan_frame(self, scene: Scene, upload: str, uber: bool, draws, fbo, size) -> Plan:
+        """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
+        frame = self._scene_draws(scene) if draws is None else draws
+        lights = self._scene_lights(scene)
+        steps = []
+        for i, draw in enumerate(frame):
+            world_view = draw.world @ scene.view
+            key, mine = draw_variant(scene, lights, draw, world_view, uber)
+            prog = self.program(key)
+            buffers = self._static_buffers(draw) if upload == "static" else self._stream(i, draw)
+            blocks = ((LIGHTS_BINDING, ("lights", i), lights_block(mine)),
+                      (DRAW_BINDING, ("draw", i), draw_block(scene, draw, world_view, size)))
+            steps.append(Step(draw, self._vertex_array(prog, draw, buffers), PRIMITIVE_MODES[draw.primitive],
+                              draw.index_count, raster_state(draw.render_state, key.shade), blocks, None if upload == "static" else buffers))
+        if upload == "static":
+            # Static buffers live as long as their draws are drawn: a frame without them frees them.
+            drawn = {id(d) for d in frame}
+            for k in [k for k in self._static if k not in drawn]:
+                self._release_buffers(self._static.pop(k))
+        clear = (*d3d.d3dcolor_to_rgba([scene.target.clear])[0], scene.target.clear_z)
+        return Plan(scene, draws, (upload, uber, fbo, size), clear, steps)
 
     def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> None:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one)."""
@@ -284,30 +442,31 @@ class Renderer:
 
     def _draw_frame(self, scene, upload, uber, draws, fbo) -> None:
         size = (scene.target.width, scene.target.height)
-        fbo = fbo or self._framebuffer(size)
+        target = fbo or self._framebuffer(size)
+        plan = self._plan
+        if (plan is None or plan.scene is not scene or plan.draws is not draws
+                or plan.how != (upload, uber, fbo, size)):
+            plan = self._plan = self.plan_frame(scene, upload, uber, draws, fbo, size)
+        self._replay(plan, target, size)
+
+    def _replay(self, plan: Plan, fbo, size) -> None:
+        ctx = self.ctx
         fbo.use()
-        self.ctx.viewport = (0, 0, *size)
+        ctx.viewport = (0, 0, *size)
         fbo.depth_mask = True
-        fbo.clear(*d3d.d3dcolor_to_rgba([scene.target.clear])[0], depth=scene.target.clear_z)
-        lights = light_uniforms(scene)
-        draws = self._scene_draws(scene, upload) if draws is None else draws
-        for draw in draws:
-            key = self.variant_key(scene, draw, uber)
-            prog = self.program(key)
-            self._uniforms(prog, scene, draw, lights, key, size)
-            apply_render_state(self.ctx, draw.render_state, fbo, self._polygon_mode)
-            buffers = self._buffers(draw, upload)
-            vao = self._vertex_array(prog, draw, buffers)
-            vao.render(PRIMITIVE_MODES[draw.primitive])
-            vao.release()
-            if upload == "up":
-                self._release_buffers((draw, buffers))
-        if upload == "static":
-            # Static buffers live as long as their draws are drawn: a frame without them frees them.
-            drawn = {id(d) for d in draws}
-            for key in [k for k in self._static if k not in drawn]:
-                self._release_buffers(self._static.pop(key))
-        self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
+        fbo.clear(*plan.clear[:4], depth=plan.clear[4])
+        current = None
+        for step in plan.steps:
+            if step.stream is not None:
+                self._fill_stream(step.draw, step.stream)
+            self._bind_blocks(step.blocks)
+            apply_raster_state(ctx, fbo, self._polygon_mode, step.state, current)
+            current = step.state
+            step.vao.render(step.mode, vertices=step.count)
+        if current is not None and current[3] != POLYGON_MODES["solid"]:
+            self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
+        if current is not None and current[4] != moderngl.FIRST_VERTEX_CONVENTION:
+            ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
 
     def read(self, scene: Scene) -> np.ndarray:
         size = (scene.target.width, scene.target.height)
@@ -338,11 +497,13 @@ class Renderer:
 
     def _process_vertices(self, scene, draw, uber):
         size = (scene.target.width, scene.target.height)
-        key = self.variant_key(scene, draw, uber)
+        world_view = draw.world @ scene.view
+        key, mine = draw_variant(scene, self._scene_lights(scene), draw, world_view, uber)
         if key.shade != "gouraud":
             key = dataclasses.replace(key, shade="gouraud")
         prog = self.program(key, feedback=True)
-        self._uniforms(prog, scene, draw, light_uniforms(scene), key, size)
+        self._bind_blocks(((LIGHTS_BINDING, ("process", "lights"), lights_block(mine)),
+                           (DRAW_BINDING, ("process", "draw"), draw_block(scene, draw, world_view, size))))
         vbo = self.ctx.buffer(draw.vertices.tobytes())
         out = self.ctx.buffer(reserve=draw.vertex_count * 48)
         vao = self._vertex_array(prog, draw, (vbo, None))
@@ -351,7 +512,8 @@ class Renderer:
         self._framebuffer(size).use()
         vao.transform(out, mode=moderngl.POINTS, vertices=draw.vertex_count)
         data = np.frombuffer(out.read(), dtype="f4").reshape(draw.vertex_count, 3, 4).copy()
-        for o in (vao, vbo, out):
+        self._release_vaos((vbo,))
+        for o in (vbo, out):
             o.release()
         return data[:, 2], data[:, 0], data[:, 1]
 
@@ -361,6 +523,15 @@ class Renderer:
 
     def _release(self) -> None:
         self.release_static()
+        for pair in self._streams:
+            self._release_buffers((None, tuple(pair)))
+        self._streams.clear()
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for buf, _ in self._blocks.values():
+            buf.release()
+        self._blocks.clear()
         for p in self.programs.values():
             p.release()
         self.programs.clear()

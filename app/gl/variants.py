@@ -1,39 +1,196 @@
 """Shader variant keys and GLSL assembly: model only what a scene needs.
 
-A key holds exactly the render state that changes the shape of the shader: the vertex format, which
-light types sit in which slot, which terms and colour sources are live, the shade mode, LOCALVIEWER and
-NORMALIZENORMALS. Values (colours, positions, matrices) are uniforms and never enter the key, so
-changing one never recompiles. The key turns into #defines in front of the files in shaders/.
+A key holds exactly the render state that changes the shape of the shader: the vertex format, how many
+lights of each type reach the draw, which terms and colour sources are live, the shade mode, LOCALVIEWER
+and NORMALIZENORMALS. Values (colours, positions, matrices) are uniforms and never enter the key, so
+changing one never recompiles, except that a light moving into or out of a draw's reach picks another
+(cached) variant. The key turns into #defines in front of the files in shaders/.
+
+Lights are keyed by count per type, as Wine's fixed-function settings are: the enabled lights take
+their slots sorted by type (directional, point, spot), each type in index order (slot_order), so the
+same lights in another order are the same program. A point or spot light that provably cannot reach a
+draw (lights_reaching) is left out of its variant: D3D9's Range is a hard cut and a spot's cone has a
+hard outer edge, so such a light adds exactly zero to every vertex and every fragment of the draw.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Optional
+
+import numpy as np
+
 from .. import d3d
 from ..d3d import FVF, RenderState
 from ..resources import SHADER_DIR
 
 GLSL_VERSION = "#version 330 core"
 LIGHT_FUNCTIONS = {"directional": "directional_light", "point": "point_light", "spot": "spot_light"}
+LIGHT_TYPE_ORDER = ("directional", "point", "spot")     # slot order, and the codes the uber shader reads
 SOURCE_CODES = {"material": 0, "color1": 1, "color2": 2}
+MAX_LIGHTS = 8
 
+
+def slot_order(lights) -> list:
+    """The enabled lights (anything with a .type, in index order) in slot order: by type, then index."""
+    return sorted(lights, key=lambda v: LIGHT_TYPE_ORDER.index(v.type))
+
+
+# --- which lights reach a draw ----------------------------------------------------------------------
+
+# How far the float32 shader may stray from the float64 geometry here: positions, distances and
+# interpolated fragment positions carry a few float32 roundings (about 1e-7 relative each) of the
+# magnitudes involved; a light is left out only when it misses by far more than that.
+REACH_MARGIN = 1e-5
+
+
+def view_box(draw, world_view) -> Optional[tuple]:
+    """(lo, hi) view-space corners of a box holding every vertex of `draw` and so every position
+    interpolated between them, or None where none is known: World·View not affine (P = P4.xyz/P4.w is
+    not an affine map of the vertex), non-finite after the transform, or no vertices."""
+    m = np.asarray(world_view, np.float64)
+    if draw.fvf.rhw or not draw.vertex_count or not np.array_equal(m[:, 3], (0.0, 0.0, 0.0, 1.0)):
+        return None
+    pos = draw.vertices["position"]
+    lo, hi = pos.min(axis=0).astype(np.float64), pos.max(axis=0).astype(np.float64)
+    corners = np.array([[(lo, hi)[(k >> j) & 1][j] for j in range(3)] for k in range(8)])
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = corners @ m[:3, :3] + m[3, :3]
+    if not np.all(np.abs(v) < d3d.FLT_MAX):
+        return None
+    return v.min(axis=0), v.max(axis=0)
+
+
+def reaches(light: d3d.ViewLight, box: Optional[tuple]) -> bool:
+    """False only when `light` adds exactly zero everywhere in `box`: a point or spot light whose Range
+    sphere misses the box (d > Range at every point), or a spot whose outer cone misses it (rho <=
+    cos(Phi/2) at every point). Directional lights always reach; so does everything without a box."""
+    if box is None or light.type == "directional":
+        return True
+    lo, hi = box
+    p = np.asarray(light.position, np.float64)
+    rng = float(light.light.range)
+    scale = max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) + rng
+    nearest = np.clip(p, lo, hi)
+    if float(np.linalg.norm(nearest - p)) > rng + REACH_MARGIN * scale:
+        return False
+    if light.type != "spot":
+        return True
+    # The box's bounding sphere seen from the light: if even its nearest direction to the spot's axis
+    # is outside the outer cone, so is every point of the box.
+    centre, radius = (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0
+    to_centre = centre - p
+    dist = float(np.linalg.norm(to_centre))
+    if dist <= radius * (1.0 + REACH_MARGIN) + REACH_MARGIN * scale:
+        return True                                     # the light is inside (or at) the sphere
+    axis = np.asarray(light.direction, np.float64)
+    angle = math.acos(max(-1.0, min(1.0, float(np.dot(to_centre / dist, axis)))))
+    nearest_angle = max(angle - math.asin(min(1.0, radius / dist)), 0.0)
+    return math.cos(nearest_angle) >= light.cos_half_phi - REACH_MARGIN
+
+
+def lights_reaching(lights, box: Optional[tuple]) -> list:
+    """The lights (ViewLights, slot order kept) that can add something inside `box`."""
+    return [v for v in lights if reaches(v, box)]
+
+
+# --- when the light loop needs no clamps ----------------------------------------------------------------
+
+# A bound on every product and sum of the light loop must stay this far below FLT_MAX: room for the
+# float32 roundings of the bounds themselves and for the sums of up to eight lights.
+BOUND_LIMIT = d3d.FLT_MAX / 1024.0
+
+
+def light_sums_bounded(lights, draw, world_view, material, box: Optional[tuple]) -> bool:
+    """True when, for every vertex and fragment of `draw` and these values, every product and sum of the
+    light loop (shaders/d3d9_lighting.glsl: finite1/finite3) stays below BOUND_LIMIT in magnitude, so that
+    clamping them to ±FLT_MAX changes nothing and a variant may leave the clamps out (GUARDS 0).
+
+    Bounds, in float64: |N| from the draw's normals and the normal matrix (1 with NORMALIZENORMALS; a
+    position interpolated between vertices has a normal no longer than theirs), vertex colours in 0..1,
+    Atten <= 1/(a0 + a1·dmin + a2·dmin²) with dmin the light's distance to the draw's box (Attenuation >= 0),
+    Spot <= 1, the specular factor <= max(1, |N·H|)^Power (reflect: |E·R| <= 2|N|² + 1)."""
+    st = draw.render_state
+    if draw.fvf.rhw or not st.lighting:
+        return True
+    fvf = draw.fvf
+    if not fvf.normal:
+        nmax = 0.0
+    elif st.normalizenormals:
+        nmax = 1.0 + REACH_MARGIN
+    else:
+        normals = draw.vertices["normal"].astype(np.float64)
+        nmax = float(np.linalg.norm(normals, axis=1).max(initial=0.0))
+        nmax *= float(np.linalg.norm(d3d.normal_matrix(world_view), 2)) * (1.0 + REACH_MARGIN)
+    if not nmax < BOUND_LIMIT:
+        return False
+
+    def colour(which: str) -> float:
+        if d3d.material_source(st, which, fvf) != "material":
+            return 1.0                                   # a D3DCOLOR: 0..1
+        return float(np.abs(np.asarray(getattr(material, which), np.float64)[:3]).max())
+
+    specular = st.specularenable and fvf.normal
+    if specular and material.power > 0.0:
+        base = max(1.0, nmax if st.specular_model == "halfway" else 2.0 * nmax * nmax + 1.0)
+        log_factor = material.power * math.log(base)
+        if log_factor > math.log(BOUND_LIMIT):
+            return False
+        factor = math.exp(log_factor)
+    else:
+        factor = 1.0
+    sums = np.zeros(3)                                   # ambient, diffuse, specular: sums of |terms|
+    for v in lights:
+        L = v.light
+        if L.type == "directional":
+            scale = 1.0
+        else:
+            if box is None:
+                return False                             # P unknown: P and Lpos - P unbounded
+            lo, hi = box
+            p = np.asarray(v.position, np.float64)
+            if max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) > BOUND_LIMIT:
+                return False
+            dmin = float(np.linalg.norm(np.clip(p, lo, hi) - p)) * (1.0 - REACH_MARGIN)
+            denominator = L.attenuation0 + L.attenuation1 * dmin + L.attenuation2 * dmin * dmin
+            if not denominator > 1.0 / BOUND_LIMIT:
+                return False                             # Atten can reach 1/0 (a light on the draw)
+            scale = 1.0 / denominator
+        colours = [float(np.abs(np.asarray(c, np.float64)[:3]).max()) for c in (L.ambient, L.diffuse, L.specular)]
+        terms = np.array([colours[0] * scale, colours[1] * nmax * scale,
+                          colours[2] * factor * scale if specular else 0.0])
+        if not (scale < BOUND_LIMIT and nmax * scale < BOUND_LIMIT and factor * scale < BOUND_LIMIT
+                and np.all(terms < BOUND_LIMIT)):
+            return False
+        sums += terms
+    finals = sums * [colour("ambient"), colour("diffuse"), colour("specular")]
+    emissive = colour("emissive") + colour("ambient")    # Ce + Ca·Ga, Ga <= 1
+    return bool(np.all(sums < BOUND_LIMIT) and np.all(finals < BOUND_LIMIT) and emissive < BOUND_LIMIT)
+
+
+# --- the key ------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class VariantKey:
     fvf: FVF
     shade: str                   # "flat" | "gouraud" | "perpixel" ("phong" renders as gouraud)
-    uber: bool = False           # everything live, states read from uniforms at run time
+    uber: bool = False           # everything live, states read from the Draw block at run time
     lighting: bool = True
-    light_types: tuple = ()      # type of each enabled light, in index order
+    light_types: tuple = ()      # type of each light that reaches the draw, in slot order (by type)
     specular: bool = False       # D3DRS_SPECULARENABLE
     specular_model: str = "halfway"
     localviewer: bool = True
     normalizenormals: bool = False
     sources: tuple = ("material", "material", "material", "material")  # Cd, Cs, Ca, Ce after fall-back
+    guards: bool = True          # clamp the light loop's products and sums (False: proven bounded)
 
     @classmethod
-    def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False) -> "VariantKey":
-        """The smallest key that renders this draw exactly: dead states are normalised away."""
+    def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False,
+                 guards: bool = True) -> "VariantKey":
+        """The smallest key that renders this draw exactly: dead states are normalised away, and the
+        light types are sorted (count per type). `light_types`: those of the lights that reach it;
+        `guards`: False where light_sums_bounded proved the clamps of the light loop unnecessary."""
         shade = "gouraud" if state.shademode == "phong" else state.shademode
         if fvf.rhw:
             # Pre-transformed vertices are never lit, whatever LIGHTING says: only the vertex colours
@@ -43,23 +200,34 @@ class VariantKey:
         if uber:
             return cls(fvf=fvf, shade=shade, uber=True)
         if not state.lighting:
-            # Unlit: only the vertex colours and whether the specular colour is added remain.
-            return cls(fvf=fvf, shade=shade, lighting=False, specular=state.specularenable)
+            # Unlit: only the vertex colours and whether the specular colour is added remain, and
+            # interpolating them per pixel is Gouraud shading (the same interpolation, the same add).
+            return cls(fvf=fvf, shade="flat" if shade == "flat" else "gouraud", lighting=False,
+                       specular=state.specularenable)
+        types = tuple(sorted(light_types, key=LIGHT_TYPE_ORDER.index))
         specular = state.specularenable
-        lit_specular = specular and fvf.normal and bool(light_types)
+        lit_specular = specular and fvf.normal and bool(types)
         sources = tuple(d3d.material_source(state, w, fvf) for w in ("diffuse", "specular", "ambient", "emissive"))
         if not lit_specular:
             sources = (sources[0], "material", sources[2], sources[3])
-        return cls(fvf=fvf, shade=shade, lighting=True, light_types=tuple(light_types), specular=specular,
+        return cls(fvf=fvf, shade=shade, lighting=True, light_types=types, specular=specular,
                    specular_model=state.specular_model if lit_specular else "halfway",
                    localviewer=state.localviewer if lit_specular else True,
-                   normalizenormals=state.normalizenormals and fvf.normal, sources=sources)
+                   normalizenormals=state.normalizenormals and fvf.normal, sources=sources,
+                   guards=guards or not types)
+
+    def uses_color(self, n: int) -> bool:
+        """Whether the lighting reads vertex colour n (1: diffuse, 2: specular)."""
+        present = self.fvf.diffuse if n == 1 else self.fvf.specular
+        return present and (self.uber or not self.lighting or f"color{n}" in self.sources)
 
     def defines(self) -> dict:
         d = {"UBER": int(self.uber), "FVF_XYZRHW": int(self.fvf.rhw), "FVF_NORMAL": int(self.fvf.normal),
              "FVF_DIFFUSE": int(self.fvf.diffuse),
              "FVF_SPECULAR": int(self.fvf.specular), "SHADE_FLAT": int(self.shade == "flat"),
-             "SHADE_PERPIXEL": int(self.shade == "perpixel")}
+             "SHADE_PERPIXEL": int(self.shade == "perpixel"),
+             "USES_COLOR1": int(self.uses_color(1)), "USES_COLOR2": int(self.uses_color(2)),
+             "GUARDS": int(self.guards or self.uber)}
         if self.uber:
             return d
         d.update(LIGHTING=int(self.lighting), SPECULARENABLE=int(self.specular),
@@ -68,7 +236,7 @@ class VariantKey:
                  DIFFUSE_SOURCE=SOURCE_CODES[self.sources[0]], SPECULAR_SOURCE=SOURCE_CODES[self.sources[1]],
                  AMBIENT_SOURCE=SOURCE_CODES[self.sources[2]], EMISSIVE_SOURCE=SOURCE_CODES[self.sources[3]],
                  LIGHT_COUNT=len(self.light_types),
-                 LIGHT_CALLS=" ".join(f"{LIGHT_FUNCTIONS[t]}({i}, P, N, s);"
+                 LIGHT_CALLS=" ".join(f"{LIGHT_FUNCTIONS[t]}(LIGHT{i}, P, N, E, s);"
                                       for i, t in enumerate(self.light_types)) or "/* no lights */")
         return d
 
@@ -82,8 +250,65 @@ class VariantKey:
             bits.append(f"spec={self.specular_model}{'' if self.localviewer else ',nonlocal'}")
         if self.normalizenormals:
             bits.append("normalize")
+        if not self.guards:
+            bits.append("bounded")
         bits.append("src=" + ",".join(s.replace("material", "mat").replace("color", "c") for s in self.sources))
         return "/".join(bits)
+
+
+# --- lights as flat varyings ----------------------------------------------------------------------------
+#
+# Mesa's llvmpipe before 23.x loads every uniform in a fragment shader lane by lane (a gather with a
+# bounds check per component), which made those loads most of a per-pixel light's cost. A specialised
+# per-pixel variant therefore has its vertex stage copy the light values its fragment stage reads into
+# flat varyings (the same bits: flat varyings are not interpolated), as many lights as the varying
+# budget holds; the rest are read from the Lights block as before.
+
+def light_fields(key: VariantKey, light_type: str) -> list:
+    """(field, components) of struct Light that the fragment stage reads for a light of this type."""
+    fields = [("ambient", "xyz")]
+    if key.fvf.normal:
+        fields.append(("diffuse", "xyz"))
+        if key.specular:
+            fields.append(("specular", "xyz"))
+    if light_type == "directional":
+        return fields + [("direction", "xyz")]
+    fields += [("position", "xyzw"), ("attenuation", "xyz")]
+    return fields + ([("direction", "xyzw"), ("cone", "xy")] if light_type == "spot" else [])
+
+
+STRUCT_FIELDS = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")
+
+
+def flat_lights(key: VariantKey, varying_vec4s: int) -> tuple:
+    """(vertex-stage lines, fragment-stage lines) that carry the first lights of a specialised per-pixel
+    variant in `flat vec4 v_light[]`: as many whole lights as fit in `varying_vec4s` vec4 varyings
+    besides the ones the variant has anyway. Each is a declaration and #defines (LIGHT_COPIES, LIGHTi),
+    to go in front of the lighting library; ([], []) where none fit or none are needed."""
+    if key.uber or key.shade != "perpixel" or not key.light_types:
+        return [], []
+    budget = 4 * (varying_vec4s - 1 - int(key.fvf.normal) - int(key.uses_color(1)) - int(key.uses_color(2)))
+    comps, placed = [], []              # comps: (light slot, field, component); placed: slots carried
+    for i, t in enumerate(key.light_types):
+        mine = [(i, f, c) for f, cs in light_fields(key, t) for c in cs]
+        if len(comps) + len(mine) > budget:
+            break
+        comps += mine
+        placed.append(i)
+    if not placed:
+        return [], []
+    n = (len(comps) + 3) // 4
+    where = {c: f"v_light[{k // 4}].{'xyzw'[k % 4]}" for k, c in enumerate(comps)}
+    copies = []
+    for k in range(n):
+        parts = [f"u_light[{i}].{f}.{c}" for i, f, c in comps[4 * k: 4 * k + 4]]
+        copies.append(f"v_light[{k}] = vec4({', '.join(parts + ['0.0'] * (4 - len(parts)))});")
+    vert = [f"flat out vec4 v_light[{n}];", f"#define LIGHT_COPIES {' '.join(copies)}"]
+    frag = [f"flat in vec4 v_light[{n}];"]
+    for i in placed:
+        members = [f"vec4({', '.join(where.get((i, f, c), '0.0') for c in 'xyzw')})" for f in STRUCT_FIELDS]
+        frag.append(f"#define LIGHT{i} Light({', '.join(members)})")
+    return vert, frag
 
 
 @lru_cache(maxsize=None)
@@ -91,9 +316,13 @@ def _read(name: str) -> str:
     return (SHADER_DIR / name).read_text()
 
 
-def assemble(key: VariantKey, stage: str, feedback: bool = False) -> str:
+def assemble(key: VariantKey, stage: str, feedback: bool = False, varying_vec4s: int = 0) -> str:
     """GLSL source for one stage ("vert" or "frag"): version, defines, lighting library, stage file.
-    `feedback`: the vertex stage also writes D3D's clip position (v_clip) for transform feedback."""
+    `feedback`: the vertex stage also writes colour1 and D3D's clip position (v_color1, v_clip) for
+    transform feedback. `varying_vec4s`: how many vec4 varyings the context allows between the stages
+    (0: none for flat light values, every light from the Lights block)."""
+    vert, frag = flat_lights(key, varying_vec4s)
     lines = [GLSL_VERSION, f"// variant: {key.label}"]
     lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback)}.items()]
+    lines += vert if stage == "vert" else frag
     return "\n".join(lines) + "\n#line 1 1\n" + _read("d3d9_lighting.glsl") + "\n#line 1 2\n" + _read(f"d3d9.{stage}")

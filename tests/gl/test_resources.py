@@ -128,7 +128,12 @@ def test_1000_frames_do_not_grow_memory_or_gl_objects(own_renderer):
     after_objects = gl.count()
     assert growth < 20 * MB, f"RSS grew by {growth / MB:.1f} MB over 1000 frames"
     assert after_objects == before_objects, (before_objects, after_objects)
-    assert after_objects["Buffer"] <= 4 and after_objects["VertexArray"] <= 2, after_objects
+    # Bounded by the frames' shape, not their number: per position in a frame, a vertex and an index
+    # buffer (per-draw upload refills them) and its two uniform blocks, plus ProcessVertices' two blocks;
+    # a vertex array per program and position at most.
+    positions = max(len(frame_draws(s)) for s in scenes)
+    assert after_objects["Buffer"] <= 4 * positions + 2, after_objects
+    assert after_objects["VertexArray"] <= positions * after_objects["Program"], after_objects
 
 
 def test_static_upload_of_a_block_scene_does_not_grow(own_renderer):

@@ -280,14 +280,16 @@ def test_one_directional_light_has_no_loop_and_no_spot_code(stage, shade):
                               ("directional",))
     d = key.defines()
     assert d["UBER"] == 0 and d["LIGHT_COUNT"] == 1
-    assert d["LIGHT_CALLS"] == "directional_light(0, P, N, s);"
+    assert d["LIGHT_CALLS"] == "directional_light(LIGHT0, P, N, E, s);"
     src = assemble(key, stage)
-    assert "#define LIGHT_CALLS directional_light(0, P, N, s);" in src
+    assert "#define LIGHT_CALLS directional_light(LIGHT0, P, N, E, s);" in src
     text, defs = active_source(src)
     code = "\n".join(l for l in text.splitlines() if not l.lstrip().startswith("#"))
     body = code.replace("LIGHT_CALLS", defs["LIGHT_CALLS"])
     assert not re.search(r"\bfor\s*\(", body), "a loop survived in the specialised variant"
-    assert "u_light_count" not in body and "u_light_type" not in body
+    # the uber fields stay declared in the shared Lights block, but nothing reads them
+    uses = re.sub(r"uniform Lights \{.*?\};", "", body, flags=re.S)
+    assert "u_light_count" not in uses and "u_light_type" not in uses
     assert _calls(body, "spot_light") == [] and _calls(body, "point_light") == []
     # exactly the one directional call, and the lighting runs in the stage the shade mode says
     assert len(_calls(body, "directional_light")) == 1
@@ -302,7 +304,7 @@ def test_uber_variant_loops_over_eight_lights():
     assert _calls(text, "spot_light") and _calls(text, "point_light") and _calls(text, "directional_light")
 
 
-def test_light_calls_follow_the_enabled_lights_in_index_order():
+def test_light_calls_take_the_enabled_lights_by_type_then_index():
     data = dict(BASE, light=[{"index": 5, "type": "spot", "diffuse": [1, 1, 1, 1], "direction": [0, 0, 1],
                               "range": 5.0, "attenuation0": 1.0, "theta": 0.2, "phi": 0.4},
                              {"index": 1, "type": "point", "diffuse": [1, 1, 1, 1], "range": 5.0,
@@ -311,5 +313,6 @@ def test_light_calls_follow_the_enabled_lights_in_index_order():
                              {"index": 2}])
     s = parse_scene(data, "order.toml")
     key = VariantKey.for_draw(s.items[0].fvf, s.items[0].render_state, [x.light.type for x in s.enabled_lights])
-    assert key.defines()["LIGHT_CALLS"] == ("point_light(0, P, N, s); directional_light(1, P, N, s); "
-                                            "spot_light(2, P, N, s);")
+    # slots by type (directional, point, spot), each type in index order: light[2] (directional) first
+    assert key.defines()["LIGHT_CALLS"] == ("directional_light(LIGHT0, P, N, E, s); point_light(LIGHT1, P, N, E, s); "
+                                            "spot_light(LIGHT2, P, N, E, s);")
