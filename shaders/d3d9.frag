@@ -26,8 +26,7 @@ in vec4 v_specular;
 #define v_specular vec4(0.0)
 #endif
 #else
-SHADE_QUALIFIER in vec4 v_color0;
-SHADE_QUALIFIER in vec3 v_specular_add;   // colour1.rgb, or 0 without SPECULARENABLE (see d3d9.vert)
+SHADE_QUALIFIER in vec4 v_color;          // colour0.rgb + colour1.rgb (under SPECULARENABLE), colour0.a
 #endif
 
 out vec4 frag_color;
@@ -37,12 +36,10 @@ void main()
 #if SHADE_PERPIXEL
     vec4 color0, color1;
     d3d_lighting(v_view_position, v_view_normal, v_diffuse, v_specular, color0, color1);
-    vec3 specular_add = STATE_SPECULAR ? color1.rgb : vec3(0.0);
-#else
-    vec4 color0 = v_color0;
-    vec3 specular_add = v_specular_add;
-#endif
     // Specular is added after the diffuse, rgb only; alpha is colour0's.
-    vec3 rgb = color0.rgb + specular_add;
-    frag_color = vec4(clamp(rgb, 0.0, 1.0), color0.a);
+    vec4 color = vec4(color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0)), color0.a);
+#else
+    vec4 color = v_color;                 // the same sum, formed per vertex (d3d9.vert)
+#endif
+    frag_color = vec4(clamp(color.rgb, 0.0, 1.0), color.a);
 }

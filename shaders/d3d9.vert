@@ -36,18 +36,16 @@ out vec4 v_diffuse;
 #if USES_COLOR2
 out vec4 v_specular;
 #endif
+#elif FEEDBACK
+out vec4 v_color0;            // ProcessVertices (`process`): colour0, colour1 (specular) and D3D's clip
+out vec4 v_color1;            // position, read back with transform feedback
+out vec4 v_clip;
 #else
-SHADE_QUALIFIER out vec4 v_color0;
-#endif
-#if FEEDBACK
-out vec4 v_color1;            // colour1 (specular), read back with v_clip by ProcessVertices (`process`)
-out vec4 v_clip;              // D3D's clip position
-#endif
-#if !SHADE_PERPIXEL
-// What the output merge adds to colour0: colour1.rgb under SPECULARENABLE, else 0. Decided here, per
-// vertex, so that the fragment stage is the same code in the specialised and the uber variant (a
-// runtime select there lets a compiler fuse the interpolation differently: 1 LSB apart on Mesa 25).
-SHADE_QUALIFIER out vec3 v_specular_add;
+// The output merge's sum, colour0.rgb + (SPECULARENABLE ? colour1.rgb : 0), and colour0.a, formed per
+// vertex: one varying instead of two, and interpolating the sum is interpolating the two and adding
+// them (per pixel the sum is saturated, as D3D9 saturates it). Decided here, so that the fragment stage
+// is the same code in the specialised and the uber variant.
+SHADE_QUALIFIER out vec4 v_color;
 #endif
 
 void main()
@@ -97,15 +95,15 @@ void main()
     LIGHT_COPIES
 #endif
 #else
-    vec4 color1;
-    d3d_lighting(P, N, vdiffuse, vspecular, v_color0, color1);
-    v_specular_add = STATE_SPECULAR ? color1.rgb : vec3(0.0);
+    vec4 color0, color1;
+    d3d_lighting(P, N, vdiffuse, vspecular, color0, color1);
 #if FEEDBACK
+    v_color0 = color0;
     v_color1 = color1;
-#endif
-#endif
-#if FEEDBACK
     v_clip = clip;
+#else
+    v_color = vec4(color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0)), color0.a);
+#endif
 #endif
     // D3D clip space to GL: x shifted half a pixel, y mirrored so that GL's window row 0 is D3D's top
     // row (and the framebuffer reads back top row first), z from 0..w to -w..w.

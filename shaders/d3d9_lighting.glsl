@@ -75,7 +75,29 @@ layout(std140) uniform Draw {
 #define SOURCES ivec4(DIFFUSE_SOURCE, SPECULAR_SOURCE, AMBIENT_SOURCE, EMISSIVE_SOURCE)
 #endif
 
-// Where light i's values are read: the Lights block, unless the variant placed them in flat varyings.
+// Where the values are read: the blocks, unless a per-pixel variant builds them from flat varyings and
+// constants (app/gl/variants.py: per_pixel_values).
+#ifndef MAT_DIFFUSE
+#define MAT_DIFFUSE u_mat_diffuse
+#endif
+#ifndef MAT_SPECULAR
+#define MAT_SPECULAR u_mat_specular
+#endif
+#ifndef MAT_AMBIENT
+#define MAT_AMBIENT u_mat_ambient
+#endif
+#ifndef MAT_EMISSIVE
+#define MAT_EMISSIVE u_mat_emissive
+#endif
+#ifndef GLOBAL_AMBIENT
+#define GLOBAL_AMBIENT u_global_ambient
+#endif
+#ifndef BASE_COLOR
+#define BASE_COLOR u_base_color
+#endif
+#ifndef MAT_POWER
+#define MAT_POWER u_mat_power
+#endif
 #ifndef LIGHT0
 #define LIGHT0 u_light[0]
 #endif
@@ -142,14 +164,14 @@ void add_light(Light l, vec3 N, vec3 E, vec3 L, float scale, inout Sums s)
         vec3 R = 2.0 * NdotL * N - L;
         float EdotR = dot(E, R);
         if (!(EdotR > 0.0)) return;
-        factor = u_mat_power == 0.0 ? 1.0 : finite_pow(EdotR, u_mat_power);
+        factor = MAT_POWER == 0.0 ? 1.0 : finite_pow(EdotR, MAT_POWER);
     } else {                                        // D3D9: (N·H)^Power, H halfway between L and E
         vec3 H = L + E;
         float dH = length(H);
         if (!(dH > 0.0)) return;                    // light exactly opposite the eye: H undefined
-        float NdotH = dot(N, H / dH);
+        float NdotH = dot(N, H) / dH;
         if (!(NdotH > 0.0)) return;
-        factor = u_mat_power == 0.0 ? 1.0 : finite_pow(NdotH, u_mat_power);
+        factor = MAT_POWER == 0.0 ? 1.0 : finite_pow(NdotH, MAT_POWER);
     }
     s.specular = finite3(s.specular + finite3(l.specular.rgb * finite1(factor * scale)));
 }
@@ -164,7 +186,7 @@ float distance_attenuation(Light l, vec3 P, out vec3 L)
 {
     vec3 delta = finite3(l.position.xyz - P);
     float d = length(delta);
-    L = d > 0.0 ? delta / d : vec3(0.0);           // a light exactly at the vertex lights no N·L
+    L = d > 0.0 ? delta * (1.0 / d) : vec3(0.0);   // a light exactly at the vertex lights no N·L
     if (d > l.position.w) return 0.0;               // beyond Range
     vec3 a = l.attenuation.xyz;
     return finite_rcp(a.x + a.y * d + a.z * d * d);  // a light on the vertex with a0 = 0: 1/0
@@ -225,12 +247,12 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
     LIGHT_CALLS
 #endif
     ivec4 src = SOURCES;
-    vec4 Cd = material_color(src.x, u_mat_diffuse, vdiffuse, vspecular);
-    vec4 Cs = material_color(src.y, u_mat_specular, vdiffuse, vspecular);
-    vec4 Ca = material_color(src.z, u_mat_ambient, vdiffuse, vspecular);
+    vec4 Cd = material_color(src.x, MAT_DIFFUSE, vdiffuse, vspecular);
+    vec4 Cs = material_color(src.y, MAT_SPECULAR, vdiffuse, vspecular);
+    vec4 Ca = material_color(src.z, MAT_AMBIENT, vdiffuse, vspecular);
     // Ce + Ca·Ga is constant per draw when both come from the material: folded on the CPU.
-    vec3 base = src.z == SOURCE_MATERIAL && src.w == SOURCE_MATERIAL ? u_base_color.rgb
-              : material_color(src.w, u_mat_emissive, vdiffuse, vspecular).rgb + Ca.rgb * u_global_ambient.rgb;
+    vec3 base = src.z == SOURCE_MATERIAL && src.w == SOURCE_MATERIAL ? BASE_COLOR.rgb
+              : material_color(src.w, MAT_EMISSIVE, vdiffuse, vspecular).rgb + Ca.rgb * GLOBAL_AMBIENT.rgb;
     vec3 rgb = finite3(base + finite3(Ca.rgb * s.ambient) + finite3(Cd.rgb * s.diffuse));
     color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);
     // colour1.a is the specular source's own alpha: the lights' Specular.a plays no part.

@@ -1,11 +1,13 @@
 """What the bench measures: the lab terrain at each grid density and shade mode, the frame
-configurations drawn from it (scene, draws, upload path, uber shader or not), the CPU-side block work,
-and the run settings."""
+configurations drawn from it (scene, draws, upload path, uber shader or not), the terrain under eight
+lights at a large size (the lights group, with the peer program), the CPU-side block work, and the run
+settings."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..d3d import Light, LightSlot
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, HeightField, Scene, block_draw, frame_draws, load_scene
 
@@ -24,6 +26,33 @@ COMPARE_CELLS = 32                # where the uber shader and the NumPy referenc
 UPLOAD_CELLS = (32, 64)           # densities at which per-draw upload and the block work are timed
 BLOCK_SIZE = 1024.0               # world units per block side: cell_width = BLOCK_SIZE / cells
 DEFAULT_OUTPUT = Path("out") / "bench"
+GROUPS = ("density", "variants", "upload", "reference", "legacy", "lights", "submit")   # --only; floor: always
+LIGHTS_CELLS = 32                 # the lights group: the lab's 2x2 terrain of 32x32 blocks (64x64 cells)
+LIGHTS_SHADES = ("gouraud", "perpixel")
+
+
+def _lights(specs) -> tuple:
+    return tuple(LightSlot(index=i, enabled=True, light=light) for i, light in enumerate(specs))
+
+
+# Eight point lamps over the terrain, each lighting all of it (Range 4000 covers the 2048x2048 field):
+# culling cannot help, the light loop itself is measured. Colours sum to about twice white near the middle.
+_HUES = ((1.0, 0.55, 0.25), (0.35, 0.6, 1.0), (0.9, 0.9, 0.8), (0.4, 1.0, 0.5),
+         (1.0, 0.4, 0.7), (0.6, 0.5, 1.0), (1.0, 0.85, 0.3), (0.3, 0.9, 0.9))
+POINTS8 = _lights(Light(type="point", diffuse=(0.45 * r, 0.45 * g, 0.45 * b, 1.0),
+                        specular=(0.3 * r, 0.3 * g, 0.3 * b, 1.0), ambient=(0.01, 0.01, 0.01, 1.0),
+                        position=(256.0 + 512.0 * (i % 4), 260.0, 512.0 + 1024.0 * (i // 4)), range=4000.0,
+                        attenuation0=0.6, attenuation1=0.0012)
+                  for i, (r, g, b) in enumerate(_HUES))
+# Eight local lamps of small Range just above the terrain: each reaches one block, two reach two, so
+# per-draw culling leaves each block's variant two to four lamps of eight.
+_LAMP_AT = ((300.0, 260.0), (720.0, 700.0), (1300.0, 280.0), (1780.0, 760.0),
+            (260.0, 1380.0), (1024.0, 1800.0), (1340.0, 1300.0), (1024.0, 1024.0))
+LAMPS8 = _lights(Light(type="point", diffuse=(1.2 * r, 1.2 * g, 1.2 * b, 1.0),
+                       specular=(0.8 * r, 0.8 * g, 0.8 * b, 1.0), position=(x, 140.0, z), range=330.0,
+                       attenuation0=0.4, attenuation1=0.002)
+                 for (x, z), (r, g, b) in zip(_LAMP_AT, _HUES))
+LIGHT_SETS = {"points8": ("8 points", POINTS8), "lamps8": ("8 lamps", LAMPS8)}
 
 
 @dataclass(frozen=True)
@@ -36,7 +65,13 @@ class Settings:
     cpu_repeats: int = 40         # block generation / upload timings
     reference_runs: int = 3       # NumPy reference renders per scene (timed, median)
     reference_shades: tuple = VARIANT_SHADES
+    lights_width: int = 1280      # the lights group's target (the issue's size)
+    lights_height: int = 720
+    only: tuple = ()              # groups to run (GROUPS); empty: all
     quick: bool = False
+
+    def runs(self, group: str) -> bool:
+        return not self.only or group in self.only
 
     @property
     def timed_frames(self) -> int:
@@ -45,7 +80,7 @@ class Settings:
 
 FULL = Settings()
 QUICK = Settings(width=320, height=240, warmup=2, rounds=4, frames=5, cpu_repeats=10, reference_runs=1,
-                 quick=True)
+                 lights_width=320, lights_height=180, quick=True)
 
 
 def lab_scene(base: Scene, cells: int, shade: str) -> Scene:
@@ -74,21 +109,28 @@ def base_scene(width: int, height: int) -> Scene:
     return load_scene(BASE_SCENE).with_size(width, height)
 
 
+def lights_scene(base: Scene, light_set: str, shade: str) -> Scene:
+    """The lab terrain at LIGHTS_CELLS under one of LIGHT_SETS instead of its own three lights."""
+    return replace(lab_scene(base, LIGHTS_CELLS, shade), lights=LIGHT_SETS[light_set][1])
+
+
 @dataclass(frozen=True)
 class FrameConfig:
     """One timed frame: the lab terrain at `cells` and `shade` with its pre-built draws, drawn through
     `upload` ("static" buffers or per-draw "up") with the specialised or the `uber` shader, or (`path`
     "legacy") by GL's fixed function, which uploads per draw only."""
-    key: str                      # "density/gouraud/32", "uber/gouraud/32", "up/gouraud/32", "legacy/gouraud/32"
+    key: str                      # "density/gouraud/32", "uber/gouraud/32", "up/gouraud/32", "legacy/gouraud/32",
+                                  # "lights/points8/specialised/gouraud", ".../uber/gouraud", ".../peer/gouraud"
     name: str                     # the row's name in the table and the plot
-    group: str                    # "density", "variants", "upload" or "legacy"
+    group: str                    # "density", "variants", "upload", "legacy" or "lights"
     cells: int
     shade: str
     scene: Scene
     draws: tuple
     upload: str = "static"
     uber: bool = False
-    path: str = "glsl"            # which renderer draws it: "glsl" (Renderer) or "legacy" (LegacyRenderer)
+    path: str = "glsl"            # who draws it: "glsl" (Renderer), "legacy" (LegacyRenderer) or "peer" (Peer)
+    light_set: str = ""           # the lights group: which of LIGHT_SETS
 
     @property
     def triangles(self) -> int:
@@ -98,7 +140,7 @@ class FrameConfig:
     def how(self) -> dict:
         """The keyword arguments of its renderer's draw_frame and render."""
         how = {"upload": self.upload, "draws": self.draws}
-        return how if self.path == "legacy" else {**how, "uber": self.uber}
+        return how if self.path != "glsl" else {**how, "uber": self.uber}
 
 
 def density_key(shade: str, cells: int) -> str:
@@ -106,11 +148,14 @@ def density_key(shade: str, cells: int) -> str:
     return f"density/{shade}/{cells}"
 
 
-def frame_configs(base: Scene, legacy: bool = True) -> dict:
-    """Every frame configuration, keyed and ordered as the rows: density (each shade at 8..64 cells),
-    the uber shader at COMPARE_CELLS, per-draw upload of gouraud at UPLOAD_CELLS and, with `legacy`,
-    GL's fixed function at each of LEGACY_SHADES and 8..64 cells. Each (cells, shade) scene and its
-    draws are built once and shared by both paths, so every frame times drawing alone."""
+def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, settings: Settings = FULL) -> dict:
+    """Every frame configuration of the groups `settings` runs, keyed and ordered as the rows: density
+    (each shade at 8..64 cells), the uber shader at COMPARE_CELLS, per-draw upload of gouraud at
+    UPLOAD_CELLS, with `legacy` GL's fixed function at each of LEGACY_SHADES and 8..64 cells, and, on
+    `lights_base` (the terrain at the lights size), each light set at each of LIGHTS_SHADES, specialised
+    and uber, and the peer program under the eight points. Each scene and its draws are built once and
+    shared by every path, so every frame times drawing alone. The density frames are built whenever a
+    group compares with them."""
     built = {}
 
     def frame(key, name, group, cells, shade, **how) -> FrameConfig:
@@ -120,15 +165,39 @@ def frame_configs(base: Scene, legacy: bool = True) -> dict:
         scene, draws = built[cells, shade]
         return FrameConfig(key, name, group, cells, shade, scene, draws, **how)
 
-    configs = [frame(density_key(shade, cells), f"{shade} {cells}", "density", cells, shade)
-               for shade in SHADES for cells in DENSITIES]
-    configs += [frame(f"uber/{shade}/{COMPARE_CELLS}", f"uber {shade} {COMPARE_CELLS}", "variants",
-                      COMPARE_CELLS, shade, uber=True) for shade in VARIANT_SHADES]
-    configs += [frame(f"up/gouraud/{cells}", f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
-                for cells in UPLOAD_CELLS]
-    if legacy:
+    def lit(light_set, shade, kind) -> FrameConfig:
+        """kind: "specialised", "uber" or "peer" (the straightforward moderngl program, app.bench.peer)."""
+        if (light_set, shade) not in built:
+            scene = lights_scene(lights_base, light_set, shade)
+            built[light_set, shade] = scene, tuple(frame_draws(scene))
+        scene, draws = built[light_set, shade]
+        label = LIGHT_SETS[light_set][0]
+        name = {"specialised": f"{shade} {label}", "uber": f"uber {shade} {label}", "peer": f"peer {label}"}[kind]
+        how = {"uber": {"uber": True}, "peer": {"upload": "up", "path": "peer"}}.get(kind, {})
+        return FrameConfig(f"lights/{light_set}/{kind}/{shade}", name, "lights", LIGHTS_CELLS, shade, scene,
+                           draws, light_set=light_set, **how)
+
+    configs = []
+    if any(settings.runs(g) for g in ("density", "variants", "upload", "reference", "legacy")):
+        configs += [frame(density_key(shade, cells), f"{shade} {cells}", "density", cells, shade)
+                    for shade in SHADES for cells in DENSITIES]
+    elif settings.runs("submit"):            # its unchanged frame is the density frame at COMPARE_CELLS
+        configs.append(frame(density_key("gouraud", COMPARE_CELLS), f"gouraud {COMPARE_CELLS}", "density",
+                             COMPARE_CELLS, "gouraud"))
+    if settings.runs("variants"):
+        configs += [frame(f"uber/{shade}/{COMPARE_CELLS}", f"uber {shade} {COMPARE_CELLS}", "variants",
+                          COMPARE_CELLS, shade, uber=True) for shade in VARIANT_SHADES]
+    if settings.runs("upload"):
+        configs += [frame(f"up/gouraud/{cells}", f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
+                    for cells in UPLOAD_CELLS]
+    if legacy and settings.runs("legacy"):
         configs += [frame(f"legacy/{shade}/{cells}", f"legacy {shade} {cells}", "legacy", cells, shade,
                           upload="up", path="legacy") for shade in LEGACY_SHADES for cells in DENSITIES]
+    if lights_base is not None and settings.runs("lights"):
+        for light_set in LIGHT_SETS:
+            for shade in LIGHTS_SHADES:
+                configs += [lit(light_set, shade, "specialised"), lit(light_set, shade, "uber")]
+        configs.append(lit("points8", "gouraud", "peer"))
     return {c.key: c for c in configs}
 
 

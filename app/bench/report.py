@@ -16,6 +16,10 @@ def _fmt(v, spec: str, none: str = "–") -> str:
 
 
 def _note(r: dict) -> str:
+    if r["group"] == "lights":
+        return _lights_note(r)
+    if r["group"] == "submit":
+        return r["note"]
     if "ratio_to_specialised" in r and r["name"].startswith("uber"):
         return f"uber/specialised {r['ratio_to_specialised']:.2f}x, max diff {r['max_diff_vs_specialised']}"
     if "ratio_to_static" in r and r.get("upload") == "up":
@@ -33,6 +37,19 @@ def _note(r: dict) -> str:
     return ""
 
 
+def _lights_note(r: dict) -> str:
+    where = f"{r['size'][0]}x{r['size'][1]}"
+    if r.get("path") == "peer":
+        return f"{where}; moderngl, one draw, per-vertex diffuse and attenuation only (app/bench/peer.py)"
+    if r.get("uber"):
+        return f"{where}; uber/specialised {r['ratio_to_specialised']:.2f}x, max diff {r['max_diff_vs_specialised']}"
+    if "ratio_to_peer" in r:
+        return f"{where}; {r['triangles']} triangles; this/peer {r['ratio_to_peer']:.2f}x"
+    if "triangles" in r:
+        return f"{where}; {r['triangles']} triangles"
+    return f"{where}; x floor of this group is against this row"
+
+
 def markdown(report: dict) -> str:
     lines = ["# Speed against error", "",
              f"Renderer: {report['renderer']}  ",
@@ -40,9 +57,9 @@ def markdown(report: dict) -> str:
              f"{report['frames']['timed']} frames ({report['frames']['rounds']} interleaved rounds, after "
              f"{report['frames']['warmup']} warm-up frames, glFinish inside the timing).  ",
              f"Floor (clear + one full-screen quad): **{report['floor_ms']:.3f} ms**; "
-             "\"x floor\" is each time as a multiple of it; \"submit ms\" is the part spent before "
-             "glFinish (Python, uniforms, draw calls, and llvmpipe's vertex shading and binning, which run on the "
-             "calling thread).  ",
+             "\"x floor\" is each time as a multiple of it (in the lights group, of that group's own floor row); "
+             "\"submit ms\" is the part spent before glFinish (the renderer's work and its draw calls, which "
+             "include llvmpipe's vertex shading and binning: they run on the calling thread).  ",
              "Errors: |GL - float64 per-pixel truth| per RGB channel in 8-bit levels over pixels covered in "
              "both (p99: 99th percentile of the per-pixel largest channel error; max err is set by a few "
              f"silhouette pixels where mesh and surface hide different things); PSNR capped at "
@@ -59,11 +76,20 @@ def markdown(report: dict) -> str:
         lines += ["", "Mean error shrinks by these factors per doubling of cells per block (8->16, 16->32, "
                       "32->64; 4 would be second order, 2 first order): " +
                   "; ".join(f"{k} {' / '.join(_fmt(v, '.2f') for v in vs)}" for k, vs in conv.items()) + "."]
-    gt = report["ground_truth"]
-    lines += ["", f"Ground truth: {gt['pixels']} pixels hit the analytic height field "
-                  f"({gt['unresolved']} unresolved grazing rays left out), computed in {gt['seconds']:.2f} s.",
-              "Density and variant frames use static buffers; the upload group compares them with "
-              "per-draw upload (DrawIndexedPrimitiveUP style)."]
+    gt = report.get("ground_truth")
+    if gt:
+        lines += ["", f"Ground truth: {gt['pixels']} pixels hit the analytic height field "
+                      f"({gt['unresolved']} unresolved grazing rays left out), computed in {gt['seconds']:.2f} s.",
+                  "Density and variant frames use static buffers; the upload group compares them with "
+                  "per-draw upload (DrawIndexedPrimitiveUP style)."]
+    if report.get("lights_size"):
+        w, h = report["lights_size"]
+        lines.append(f"Lights group: the lab terrain (2x2 blocks of 32x32 cells) at {w}x{h} under eight point "
+                     "lights that each reach all of it (8 points) and under eight local lamps of Range 330 "
+                     "(8 lamps, where per-draw culling leaves each block a few), as multiples of a floor "
+                     f"at {w}x{h}; the peer is the straightforward moderngl program (app/bench/peer.py).")
+    if report.get("only"):
+        lines.append(f"Groups run: {', '.join(report['only'])} (--only).")
     legacy = report.get("legacy")
     if legacy:
         if legacy["included"]:
@@ -108,10 +134,11 @@ LEGEND = {"variants": "uber shader (32 cells)", "upload": "per-draw upload (up)"
 
 def plotted(report: dict) -> list:
     """The rows drawn as points: every frame configuration with an error, once each (the "specialised"
-    and "static" rows of the variant and upload groups repeat a density measurement)."""
+    and "static" rows of the variant and upload groups repeat a density measurement). The lights group
+    is left out: another size, another floor."""
     seen, pts = set(), []
     for r in report["results"]:
-        if r["kind"] != "frame" or r["group"] == "floor" or not r.get("mean_err"):
+        if r["kind"] != "frame" or r["group"] in ("floor", "lights") or not r.get("mean_err"):
             continue
         if r["name"].startswith(("specialised", "static")) or r["name"] in seen:
             continue

@@ -44,61 +44,95 @@ from functools import partial
 from .. import reference
 from ..gl.contexts import ContextError, create_compat_context, make_current, renderer_name
 from ..gl.renderer import Renderer
-from .configs import (COMPARE_CELLS, DENSITIES, LEGACY_PERPIXEL_NOTE, SHADES, Settings, base_scene, block_work,
-                      density_key, frame_configs, lab_scene)
+from .configs import (COMPARE_CELLS, DENSITIES, LEGACY_PERPIXEL_NOTE, LIGHT_SETS, LIGHTS_CELLS, SHADES, Settings,
+                      base_scene, block_work, density_key, frame_configs, lab_scene, lights_scene)
 from .metrics import PSNR_CAP, agreement, error_stats
-from .timing import Floor, Timed, cpu_run, frame_run, machine_description, measure, time_calls, upload_run
-from .truth import ground_truth
+from .peer import Peer
+from .timing import (Floor, SubmitParts, Timed, cpu_run, frame_run, machine_description, measure, time_calls,
+                     upload_run)
+from .truth import ground_truth, surface
 
 
 def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "auto", device: str = "auto") -> dict:
-    """Measure everything; returns the report (the JSON object without file paths). `backend` and
-    `device` are the command line's: where the legacy group's compatibility-profile context is made."""
+    """Measure everything (the groups settings.only names, or all); returns the report (the JSON object
+    without file paths). `backend` and `device` are the command line's: where the legacy group's
+    compatibility-profile context is made."""
     t_start = time.perf_counter()
-    legacy, legacy_note = open_legacy(backend, device)
-    if legacy is None:
+    legacy, legacy_note = open_legacy(backend, device) if settings.runs("legacy") else (None, "")
+    if legacy is None and legacy_note:
         log(legacy_note)
     legacy_gl = None if legacy is None else renderer_name(legacy.ctx)
     make_current(ctx)        # before Renderer(ctx): it sets the provoking vertex on the current context
     size = (settings.width, settings.height)
+    lights_size = (settings.lights_width, settings.lights_height)
     base = base_scene(*size)
-    frames, blocks = frame_configs(base, legacy=legacy is not None), block_work(base)
-    truth = truth_of(base, log)
+    lights_base = base_scene(*lights_size) if settings.runs("lights") else None
+    frames = frame_configs(base, legacy=legacy is not None, lights_base=lights_base, settings=settings)
+    blocks = block_work(base) if settings.runs("upload") else []
+    truth = truth_of(base, log) if any(c.group != "lights" for c in frames.values()) else None
+    lights_truth = lights_truth_of(lights_base, log) if lights_base is not None else {}
     renderer, floor = Renderer(ctx), Floor(ctx, size)
+    floors = {"floor": floor}
+    if lights_base is not None:
+        floors["floor/lights"] = Floor(ctx, lights_size)
     paths = {"glsl": (ctx, renderer)}
     if legacy is not None:
         paths["legacy"] = (legacy.ctx, legacy)
+    if lights_base is not None:
+        paths["peer"] = (ctx, Peer(ctx))
+    submit = SubmitParts(ctx, renderer, frames[density_key("gouraud", COMPARE_CELLS)]) \
+        if settings.runs("submit") else None
     try:
-        timed = time_everything(ctx, paths, floor, frames, blocks, settings, log)
-        m = Measured(frames, timed, render_images(paths, frames), truth, timed["floor"].ms)
-        results = [floor_row(m, floor.image()), *density_rows(m), *paired_rows(m, "variants", "specialised"),
-                   *paired_rows(m, "upload", "static"), *block_rows(m, blocks), *reference_rows(m, settings, log),
-                   *legacy_rows(m)]
+        timed = time_everything(ctx, paths, floors, frames, blocks, submit, settings, log)
+        m = Measured(frames, timed, render_images(paths, frames), truth, lights_truth, timed["floor"].ms,
+                     timed["floor/lights"].ms if "floor/lights" in timed else None)
+        results = [floor_row(m, floor.image())]
+        if truth is not None:
+            results += [*(density_rows(m) if settings.runs("density") else []),
+                        *paired_rows(m, "variants", "specialised"),
+                        *paired_rows(m, "upload", "static"), *block_rows(m, blocks)]
+            if settings.runs("reference"):
+                results += reference_rows(m, settings, log)
+            results += legacy_rows(m)
+        if lights_base is not None:
+            results += lights_rows(m, floors["floor/lights"].image())
+        if submit is not None:
+            results += submit_rows(m, submit)
     finally:
         renderer.release()
-        floor.release()
+        for f in floors.values():
+            f.release()
+        if "peer" in paths:
+            paths["peer"][1].release()
         if legacy is not None:
             legacy.release()
             legacy.ctx.release()
             make_current(ctx)
     gl, machine = renderer_name(ctx), machine_description()
-    return {
+    report = {
         "renderer": f"{gl} on {machine['cpu']}, {machine['nproc']} CPUs",
         "gl_renderer": gl,
         "machine": machine,
         "quick": settings.quick,
+        "only": list(settings.only),
         "size": list(size),
         "frames": {"warmup": settings.warmup, "timed": settings.timed_frames, "rounds": settings.rounds},
         "floor_ms": m.floor_ms,
+        "floors": {f"{size[0]}x{size[1]}": m.floor_ms},
         "psnr_cap": PSNR_CAP,
-        "ground_truth": {"pixels": int(truth["covered"].sum()), "unresolved": truth["unresolved"],
-                         "seconds": truth["seconds"]},
         "convergence": convergence(results),
         "legacy": {"included": legacy is not None, "gl_renderer": legacy_gl,
-                   "note": legacy_note},
+                   "note": legacy_note or "legacy group not run (--only)"},
         "seconds": time.perf_counter() - t_start,
         "results": results,
     }
+    if truth is not None:
+        report["ground_truth"] = {"pixels": int(truth["covered"].sum()), "unresolved": truth["unresolved"],
+                                  "seconds": truth["seconds"]}
+    if lights_base is not None:
+        report["lights_size"] = list(lights_size)
+        report["floors"][f"{lights_size[0]}x{lights_size[1]}"] = m.lights_floor_ms
+    return report
 
 
 def open_legacy(backend: str, device: str) -> tuple:
@@ -130,13 +164,25 @@ def truth_of(base, log) -> dict:
     return truth
 
 
-def time_everything(ctx, paths: dict, floor, frames: dict, blocks: list, settings: Settings, log) -> dict:
-    """Timed results by key ("floor", every frame key, "gen/<cells>", "upload/<cells>"). All frames, of
-    both paths (`paths`: "glsl" and, if it could be opened, "legacy", each (context, renderer)), are
-    measured in one interleaved pass so machine load hits them alike; the CPU block work in another,
-    since it has no frame to finish and would only blur the frames' rounds."""
-    timed = {"floor": Timed("floor", floor.run)}
+def lights_truth_of(lights_base, log) -> dict:
+    """The lights group's truths, one per light set, on one traced surface (same camera, field, size)."""
+    size = (lights_base.target.width, lights_base.target.height)
+    log(f"ground truth of the light sets at {size[0]}x{size[1]}")
+    scenes = {name: lights_scene(lights_base, name, "gouraud") for name in LIGHT_SETS}
+    traced = surface(next(iter(scenes.values())))
+    return {name: ground_truth(scene, traced) for name, scene in scenes.items()}
+
+
+def time_everything(ctx, paths: dict, floors: dict, frames: dict, blocks: list, submit, settings: Settings,
+                    log) -> dict:
+    """Timed results by key (the floors, every frame key, "submit", "gen/<cells>", "upload/<cells>"). All
+    frames, of every path (`paths`: "glsl" and, where they run, "legacy" and "peer", each (context,
+    renderer)), are measured in one interleaved pass so machine load hits them alike; the CPU block work in
+    another, since it has no frame to finish and would only blur the frames' rounds."""
+    timed = {key: Timed(key, f.run) for key, f in floors.items()}
     timed.update({key: Timed(cfg.name, frame_run(*paths[cfg.path], cfg)) for key, cfg in frames.items()})
+    if submit is not None:
+        timed["submit"] = Timed("submit", submit.run)
     cpu = {}
     for b in blocks:
         cpu[f"gen/{b.cells}"] = Timed(f"block_draw {b.cells}x{b.cells}", cpu_run(b.generate))
@@ -144,7 +190,8 @@ def time_everything(ctx, paths: dict, floor, frames: dict, blocks: list, setting
     log(f"timing {len(timed)} frame configurations: {settings.warmup} warm-up + "
         f"{settings.rounds} rounds x {settings.frames} frames each")
     measure(list(timed.values()), settings.warmup, settings.rounds, settings.frames)
-    measure(list(cpu.values()), 2, settings.rounds, max(1, settings.cpu_repeats // settings.rounds))
+    if cpu:
+        measure(list(cpu.values()), 2, settings.rounds, max(1, settings.cpu_repeats // settings.rounds))
     return {**timed, **cpu}
 
 
@@ -161,24 +208,29 @@ def render_images(paths: dict, frames: dict) -> dict:
 
 @dataclass
 class Measured:
-    """What every row is computed from: the configurations, their times and images, and the truth."""
+    """What every row is computed from: the configurations, their times and images, and the truths."""
     frames: dict
     timed: dict
     images: dict
     truth: dict
+    lights_truth: dict             # light set -> its truth at the lights group's size
     floor_ms: float
+    lights_floor_ms: float = None
 
-    def errors(self, img, covered=None) -> dict:
+    def errors(self, img, covered=None, truth=None) -> dict:
         """Error against the truth over the pixels both cover (a GL image covers where alpha is 255)."""
         covered = img[..., 3] == 255 if covered is None else covered
-        return error_stats(img, covered, self.truth["image"], self.truth["covered"])
+        truth = self.truth if truth is None else truth
+        return error_stats(img, covered, truth["image"], truth["covered"])
 
-    def row(self, group: str, t: Timed, name: str = None, kind: str = "frame", **extra) -> dict:
-        """One result: the time of `t` (and as a multiple of the floor), null errors unless `extra`
-        gives them (CPU-only work has no image)."""
+    def row(self, group: str, t: Timed, name: str = None, kind: str = "frame", floor_ms: float = None,
+            **extra) -> dict:
+        """One result: the time of `t` (and as a multiple of the floor of its size, `floor_ms`, by default
+        the bench size's), null errors unless `extra` gives them (CPU-only work has no image)."""
+        floor_ms = self.floor_ms if floor_ms is None else floor_ms
         r = {"group": group, "name": name or t.key, "kind": kind, "ms": t.ms, "ms_iqr": t.iqr_ms,
-             "submit_ms": t.submit_ms, "samples": len(t.samples), "ratio_to_floor": t.ms / self.floor_ms,
-             "mean_err": None, "max_err": None, "p99_err": None, "psnr": None}
+             "submit_ms": t.submit_ms, "samples": len(t.samples), "floor_ms": floor_ms,
+             "ratio_to_floor": t.ms / floor_ms, "mean_err": None, "max_err": None, "p99_err": None, "psnr": None}
         r.update(extra)
         return r
 
@@ -263,6 +315,54 @@ def legacy_rows(m: Measured) -> list:
                           upload=cfg.upload, ratio_to_glsl=m.timed[k].ms / m.timed[glsl].ms,
                           glsl_ms=m.timed[glsl].ms, max_diff_vs_glsl=agree["max_diff"],
                           within_1lsb_vs_glsl=agree["within_1lsb"], **m.errors(img)))
+    return rows
+
+
+def lights_rows(m: Measured, floor_image) -> list:
+    """The lights group at its own size, as multiples of its own floor: each light set under gouraud and
+    perpixel, specialised and uber (the same image: uber/specialised is the whole story), and the peer
+    program under the eight points, each with its error against its light set's truth. The specialised
+    gouraud rows carry their time as a ratio of the peer's."""
+    floor = m.lights_floor_ms
+    size = [int(floor_image.shape[1]), int(floor_image.shape[0])]
+    rows = [m.row("lights", m.timed["floor/lights"], f"floor {size[0]}x{size[1]}", floor_ms=floor, size=size,
+                  mean_err=0.0, max_err=0.0, p99_err=0.0, psnr=PSNR_CAP,
+                  note="the lights group's reference point for ratio_to_floor; its error is defined as 0",
+                  pixels=size[0] * size[1])]
+    peer_key = next((k for k, c in m.frames.items() if c.path == "peer"), None)
+    for k, cfg in m.frames.items():
+        if cfg.group != "lights":
+            continue
+        img = m.images[k]
+        extra = {"light_set": cfg.light_set, "shade": cfg.shade, "cells": LIGHTS_CELLS, "size": size,
+                 "path": cfg.path, "uber": cfg.uber, "triangles": cfg.triangles}
+        if cfg.path == "glsl":
+            special = f"lights/{cfg.light_set}/specialised/{cfg.shade}"
+            extra["ratio_to_specialised"] = m.timed[k].ms / m.timed[special].ms
+            extra["max_diff_vs_specialised"] = agreement(img, m.images[special], img[..., 3] == 255)["max_diff"]
+            if not cfg.uber and cfg.shade == "gouraud" and cfg.light_set == "points8" and peer_key:
+                extra["ratio_to_peer"] = m.timed[k].ms / m.timed[peer_key].ms
+        rows.append(m.row("lights", m.timed[k], floor_ms=floor, **extra,
+                          **m.errors(img, truth=m.lights_truth[cfg.light_set])))
+    return rows
+
+
+def submit_rows(m: Measured, submit: SubmitParts) -> list:
+    """The CPU submission of an unchanged frame of the lab terrain (the density frame at COMPARE_CELLS),
+    in parts (timing.SubmitParts): all of it, its draw calls alone, and the renderer's own share."""
+    ms, t = submit.ms(), m.timed["submit"]
+    cfg = submit.cfg
+    common = {"kind": "cpu", "shade": cfg.shade, "cells": cfg.cells, "samples": len(submit.frame)}
+    parts = (("renderer", "unchanged frame: the renderer's own CPU time",
+              "draw_frame up to glFinish minus the same draw calls alone: plan replay, blocks, state"),
+             ("calls", "unchanged frame: its draw calls alone",
+              "llvmpipe's vertex shading, clipping and binning, on the calling thread"),
+             ("frame", "unchanged frame: all of its submission", "draw_frame up to glFinish"))
+    rows = []
+    for part, name, note in parts:
+        r = m.row("submit", t, f"{name} ({cfg.shade} {cfg.cells})", **common, note=note, part=part)
+        r.update(ms=ms[part], ratio_to_floor=ms[part] / m.floor_ms, ms_iqr=None, submit_ms=None)
+        rows.append(r)
     return rows
 
 

@@ -76,6 +76,41 @@ def frame_run(ctx, renderer, cfg) -> Callable[[], float]:
     return run
 
 
+class SubmitParts:
+    """The CPU submission of an unchanged frame, in parts. Each run draws the frame (draw_frame: the
+    renderer's own work and its draw calls, up to glFinish), waits for it, then issues the same frame's
+    draw calls alone (the plan's vertex arrays, without blocks or state) and waits again. The draw calls
+    alone are what any program pays llvmpipe for these vertices (vertex shading, clipping and binning run
+    on the calling thread); the difference is the renderer's own CPU time per frame."""
+
+    def __init__(self, ctx, renderer, cfg):
+        self.ctx, self.renderer, self.cfg = ctx, renderer, cfg
+        self.frame, self.calls_only = [], []
+
+    def run(self) -> float:
+        ctx, clock = self.ctx, time.perf_counter
+        make_current(ctx)
+        t0 = clock()
+        self.renderer.draw_frame(self.cfg.scene, **self.cfg.how)
+        t1 = clock()
+        ctx.finish()
+        steps = self.renderer.plan(self.cfg.scene, **self.cfg.how).steps      # the plan just replayed
+        t2 = clock()
+        for step in steps:
+            step.vao.render(step.mode, vertices=step.count)
+        t3 = clock()
+        ctx.finish()
+        self.frame.append(t1 - t0)
+        self.calls_only.append(t3 - t2)
+        return t1
+
+    def ms(self) -> dict:
+        """Medians in ms: the whole submission, the draw calls alone, and the renderer's own share."""
+        f, c = np.array(self.frame), np.array(self.calls_only)
+        return {"frame": float(np.median(f)) * 1e3, "calls": float(np.median(c)) * 1e3,
+                "renderer": float(np.median(f - c)) * 1e3}
+
+
 def cpu_run(fn: Callable) -> Callable[[], None]:
     """A plain CPU call as a timed run: its result is dropped (a run returns only None or the end of
     CPU submission, see Timed)."""

@@ -153,11 +153,13 @@ def d3d_lighting(P, N, diffuse, scene: Scene, state: d3d.RenderState) -> np.ndar
     return np.concatenate([np.clip(rgb, 0.0, 1.0), np.clip(Cd[:, 3:4], 0.0, 1.0)], axis=1)
 
 
-def ground_truth(scene: Scene) -> dict:
-    """Per-pixel float64 lighting of the analytic height field the scene's blocks sample.
+def surface(scene: Scene) -> dict:
+    """The analytic height field the scene's blocks sample, seen through every pixel centre: which pixels
+    hit it, and there the view-space point, true normal and vertex-colour gradient (unquantised). It
+    depends on the camera, the blocks and the field only, so scenes that differ in lights share it.
 
-    Returns {"image": (H, W, 4) uint8, "covered": (H, W) bool, "unresolved": int, "seconds": float}.
-    """
+    Returns {"hit": (H*W,) bool, "P", "N" (n, 3) view space, "diffuse" (n, 4), "unresolved": int,
+    "seconds": float, "size": (W, H), "view": the View it was traced with}."""
     t0 = time.perf_counter()
     blocks = [it for it in scene.items if isinstance(it, Block)]
     if not blocks:
@@ -166,7 +168,6 @@ def ground_truth(scene: Scene) -> dict:
         if not np.allclose(b.world, np.identity(4)):
             raise ValueError(f"{b.where}: ground truth assumes an identity world matrix")
     hf = HeightField(scene.heightfield)
-    W, H = scene.target.width, scene.target.height
     oy = blocks[0].origin[1]
     lo_h, hi_h = hf.range
     box = (min(b.origin[0] for b in blocks), max(b.origin[0] + b.cells * b.cell_width for b in blocks),
@@ -188,11 +189,29 @@ def ground_truth(scene: Scene) -> dict:
     else:
         diffuse = np.broadcast_to(d3d.d3dcolor_to_rgba([b0.diffuse])[0], (len(x), 4))
     view = scene.view
-    Pv = Pw @ view[:3, :3] + view[3, :3]
-    Nv = Nw @ d3d.normal_matrix(view)
-    rgba = d3d_lighting(Pv, Nv, np.asarray(diffuse, np.float64), scene, b0.render_state)
+    return {"hit": hit, "P": Pw @ view[:3, :3] + view[3, :3], "N": Nw @ d3d.normal_matrix(view),
+            "diffuse": np.asarray(diffuse, np.float64), "unresolved": unresolved,
+            "seconds": time.perf_counter() - t0, "size": (scene.target.width, scene.target.height),
+            "view": np.array(view)}
+
+
+def ground_truth(scene: Scene, traced: dict = None) -> dict:
+    """Per-pixel float64 lighting of the analytic height field the scene's blocks sample, under the
+    scene's lights; `traced`: its surface() if already traced (same camera, blocks and size).
+
+    Returns {"image": (H, W, 4) uint8, "covered": (H, W) bool, "unresolved": int, "seconds": float}.
+    """
+    t0 = time.perf_counter()
+    surf = surface(scene) if traced is None else traced
+    W, H = scene.target.width, scene.target.height
+    if surf["size"] != (W, H) or not np.array_equal(surf["view"], scene.view):
+        raise ValueError("the traced surface belongs to another camera or size")
+    b0 = next(it for it in scene.items if isinstance(it, Block))
+    rgba = d3d_lighting(surf["P"], surf["N"], surf["diffuse"], scene, b0.render_state)
+    hit = surf["hit"]
     img = np.zeros((H * W, 4), dtype=np.uint8)
     img[:] = d3d.d3dcolor_bytes([scene.target.clear])[0][[2, 1, 0, 3]]
     img[hit] = np.floor(rgba * 255.0 + 0.5).astype(np.uint8)
-    return {"image": img.reshape(H, W, 4), "covered": hit.reshape(H, W), "unresolved": unresolved,
-            "seconds": time.perf_counter() - t0}
+    seconds = time.perf_counter() - t0 + (surf["seconds"] if traced is None else 0.0)
+    return {"image": img.reshape(H, W, 4), "covered": hit.reshape(H, W), "unresolved": surf["unresolved"],
+            "seconds": seconds}

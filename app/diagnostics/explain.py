@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 from .. import d3d
-from ..gl.variants import VariantKey
+from ..gl.variants import scene_variants, slot_order
 from ..scene import Draw, Scene, frame_draws
 from .caveats import SOURCE_NAMES, ambient_rgb, color_source_zero, diagnose, fmt, fmt_vec, join, rgb_zero
 from .legacy import legacy_lines
@@ -27,16 +27,16 @@ class _Group:
 
 
 def _light_lines(scene: Scene) -> list:
-    views = d3d.view_lights(scene.lights, scene.view)
+    views = slot_order(d3d.view_lights(scene.lights, scene.view))
     out = []
     enabled = scene.enabled_lights
     disabled = [s for s in scene.lights if not s.enabled]
     out.append(f"lights: {len(enabled)} enabled in view space (moved by View only; "
-               f"slots in index order){'' if not disabled else ', disabled: ' + ', '.join(f'light[{s.index}]' for s in disabled)}")
+               f"slots by type, then index){'' if not disabled else ', disabled: ' + ', '.join(f'light[{s.index}]' for s in disabled)}")
     if not enabled:
         out.append("  (none)")
-    for i, slot in enumerate(enabled):
-        L = slot.light
+    for i, v in enumerate(views):
+        L, slot = v.light, v
         head = f"  light[{slot.index}] -> slot {i}: {L.type}"
         cols = (f"diffuse {fmt_vec(L.diffuse)}, specular {fmt_vec(L.specular)}, ambient {fmt_vec(L.ambient)}")
         if L.type == "directional":
@@ -119,11 +119,10 @@ def explain(scene: Scene, path: str = "glsl") -> str:
     out.append(f"diagnostics: {len(diags) or 'none'}")
     out += [f"  warning: {d}" for d in diags]
 
-    types = [s.light.type for s in scene.enabled_lights]
+    enabled = len(scene.enabled_lights)
     groups: list = []
     out.append(f"draws: {len(draws)} (file order, blocks as indexed triangle lists)")
-    for d in draws:
-        key = VariantKey.for_draw(d.fvf, d.render_state, types)
+    for d, (key, reach) in zip(draws, scene_variants(scene, draws)):
         gid = next((i for i, g in enumerate(groups) if g.key == key and g.ambient == d.render_state.ambient),
                    None)
         if gid is None:
@@ -136,6 +135,10 @@ def explain(scene: Scene, path: str = "glsl") -> str:
         st = d.render_state
         lighting = ("pre-transformed (no World, View, Projection or lights)" if d.fvf.rhw else
                     f"lighting {'on' if st.lighting else 'off'}")
+        if st.lighting and not d.fvf.rhw and len(reach) < enabled:
+            reached = {v.index for v in reach}
+            missed = ", ".join(f"light[{s.index}]" for s in scene.enabled_lights if s.index not in reached)
+            lighting += f", {len(reach)} of {enabled} lights reach it ({missed}: Range or cone misses it)"
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
                    f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
                    f"{st.shademode}, {lighting}"

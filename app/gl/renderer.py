@@ -25,8 +25,7 @@ import numpy as np
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
 from .contexts import gl_proc_address, make_current
-from .variants import (LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, light_sums_bounded,
-                       lights_reaching, slot_order, view_box)
+from .variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, draw_variant, slot_order
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}
@@ -183,23 +182,6 @@ def draw_block(scene: Scene, draw: Draw, world_view: np.ndarray, size) -> bytes:
     return out.tobytes()
 
 
-def draw_variant(scene: Scene, scene_lights: list, draw: Draw, world_view, uber: bool) -> tuple:
-    """(VariantKey, the lights it evaluates in slot order) of one draw: no lights for pre-transformed or
-    unlit vertices; for the uber variant every enabled light; otherwise those that can reach the draw
-    (variants.lights_reaching), with the clamps left out where variants.light_sums_bounded allows."""
-    st = draw.render_state
-    if draw.fvf.rhw or not st.lighting:
-        lights = []
-    elif uber:
-        lights = scene_lights
-    else:
-        box = view_box(draw, world_view)
-        lights = lights_reaching(scene_lights, box)
-        guards = not light_sums_bounded(lights, draw, world_view, scene.material, box)
-        return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards), lights
-    return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
-
-
 def render_with_coverage(render, scene: Scene) -> tuple:
     """(image, coverage (H, W) bool, ms): the frame `render(scene)` draws, and which pixels a draw wrote.
 
@@ -288,7 +270,7 @@ class Renderer:
         return self.variant_key(scene, draw).label
 
     def variant_key(self, scene: Scene, draw: Draw, uber: bool = False) -> VariantKey:
-        return draw_variant(scene, self._scene_lights(scene), draw, draw.world @ scene.view, uber)[0]
+        return draw_variant(self._scene_lights(scene), draw, draw.world @ scene.view, scene.material, uber)[0]
 
     @staticmethod
     def _scene_lights(scene: Scene) -> list:
@@ -306,9 +288,14 @@ class Renderer:
             entry[1] = data
         return entry[0]
 
-    def _bind_blocks(self, blocks) -> None:
+    def _bind_blocks(self, blocks, bound: Optional[dict] = None) -> None:
+        """Bind each (binding, key, bytes); `bound`: what this frame bound so far (skip the same again)."""
         for binding, key, data in blocks:
-            self._block(key, data).bind_to_uniform_block(binding)
+            buf = self._block(key, data)
+            if bound is None or bound.get(binding) is not buf:
+                buf.bind_to_uniform_block(binding)
+                if bound is not None:
+                    bound[binding] = buf
 
     # --- vertex streams ---------------------------------------------------------------------------
 
@@ -415,14 +402,16 @@ class Renderer:
         """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
         frame = self._scene_draws(scene) if draws is None else draws
         lights = self._scene_lights(scene)
-        steps = []
+        steps, shared = [], {}
         for i, draw in enumerate(frame):
             world_view = draw.world @ scene.view
-            key, mine = draw_variant(scene, lights, draw, world_view, uber)
+            key, mine = draw_variant(lights, draw, world_view, scene.material, uber)
             prog = self.program(key)
             buffers = self._static_buffers(draw) if upload == "static" else self._stream(i, draw)
-            blocks = ((LIGHTS_BINDING, ("lights", i), lights_block(mine)),
-                      (DRAW_BINDING, ("draw", i), draw_block(scene, draw, world_view, size)))
+            # Draws whose block bytes are the same (the terrain's blocks) share the buffer: no rebinding.
+            blocks = tuple((binding, shared.setdefault((binding, data), (kind, i)), data) for binding, kind, data in
+                           ((LIGHTS_BINDING, "lights", lights_block(mine)),
+                            (DRAW_BINDING, "draw", draw_block(scene, draw, world_view, size))))
             steps.append(Step(draw, self._vertex_array(prog, draw, buffers), PRIMITIVE_MODES[draw.primitive],
                               draw.index_count, raster_state(draw.render_state, key.shade), blocks, None if upload == "static" else buffers))
         if upload == "static":
@@ -440,14 +429,20 @@ class Renderer:
         self.make_current()
         self._draw_frame(scene, upload, uber, draws, fbo)
 
-    def _draw_frame(self, scene, upload, uber, draws, fbo) -> None:
+    def plan(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> Plan:
+        """The plan draw_frame replays for these arguments: the last one while they are the same objects,
+        else a new one (plan_frame). Its vertex arrays stay valid until another plan frees their buffers."""
         size = (scene.target.width, scene.target.height)
-        target = fbo or self._framebuffer(size)
         plan = self._plan
         if (plan is None or plan.scene is not scene or plan.draws is not draws
                 or plan.how != (upload, uber, fbo, size)):
             plan = self._plan = self.plan_frame(scene, upload, uber, draws, fbo, size)
-        self._replay(plan, target, size)
+        return plan
+
+    def _draw_frame(self, scene, upload, uber, draws, fbo) -> None:
+        size = (scene.target.width, scene.target.height)
+        target = fbo or self._framebuffer(size)
+        self._replay(self.plan(scene, upload, uber, draws, fbo), target, size)
 
     def _replay(self, plan: Plan, fbo, size) -> None:
         ctx = self.ctx
@@ -455,11 +450,11 @@ class Renderer:
         ctx.viewport = (0, 0, *size)
         fbo.depth_mask = True
         fbo.clear(*plan.clear[:4], depth=plan.clear[4])
-        current = None
+        current, bound = None, {}
         for step in plan.steps:
             if step.stream is not None:
                 self._fill_stream(step.draw, step.stream)
-            self._bind_blocks(step.blocks)
+            self._bind_blocks(step.blocks, bound)
             apply_raster_state(ctx, fbo, self._polygon_mode, step.state, current)
             current = step.state
             step.vao.render(step.mode, vertices=step.count)
@@ -498,7 +493,7 @@ class Renderer:
     def _process_vertices(self, scene, draw, uber):
         size = (scene.target.width, scene.target.height)
         world_view = draw.world @ scene.view
-        key, mine = draw_variant(scene, self._scene_lights(scene), draw, world_view, uber)
+        key, mine = draw_variant(self._scene_lights(scene), draw, world_view, scene.material, uber)
         if key.shade != "gouraud":
             key = dataclasses.replace(key, shade="gouraud")
         prog = self.program(key, feedback=True)

@@ -90,6 +90,26 @@ def reaches(light: d3d.ViewLight, box: Optional[tuple]) -> bool:
     return math.cos(nearest_angle) >= light.cos_half_phi - REACH_MARGIN
 
 
+def light_drops(light: d3d.ViewLight, box: Optional[tuple]) -> str:
+    """What a per-pixel variant may leave out of `light`'s code for a draw in `box`, exactly: "a" when its
+    Ambient is zero (the term adds 0), "1" and "2" when Attenuation1 or 2 is zero (the term adds 0·d, d
+    finite within Range), "r" when the box lies inside its Range sphere (the cut never happens)."""
+    L = light.light
+    out = "a" if not any(L.ambient[:3]) else ""
+    if light.type == "directional":
+        return out
+    out += "1" if L.attenuation1 == 0.0 else ""
+    out += "2" if L.attenuation2 == 0.0 else ""
+    if box is not None:
+        lo, hi = box
+        p = np.asarray(light.position, np.float64)
+        scale = max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) + L.range
+        farthest = np.maximum(np.abs(lo - p), np.abs(hi - p))
+        if float(np.linalg.norm(farthest)) < L.range - REACH_MARGIN * scale:
+            out += "r"
+    return out
+
+
 def lights_reaching(lights, box: Optional[tuple]) -> list:
     """The lights (ViewLights, slot order kept) that can add something inside `box`."""
     return [v for v in lights if reaches(v, box)]
@@ -184,13 +204,16 @@ class VariantKey:
     normalizenormals: bool = False
     sources: tuple = ("material", "material", "material", "material")  # Cd, Cs, Ca, Ce after fall-back
     guards: bool = True          # clamp the light loop's products and sums (False: proven bounded)
+    light_drops: tuple = ()      # perpixel: per light, the terms that are zero or dead for it (light_drops)
 
     @classmethod
     def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False,
-                 guards: bool = True) -> "VariantKey":
+                 guards: bool = True, light_drops=()) -> "VariantKey":
         """The smallest key that renders this draw exactly: dead states are normalised away, and the
         light types are sorted (count per type). `light_types`: those of the lights that reach it;
-        `guards`: False where light_sums_bounded proved the clamps of the light loop unnecessary."""
+        `guards`: False where light_sums_bounded proved the clamps of the light loop unnecessary;
+        `light_drops`: per light, what light_drops found it can leave out (kept for perpixel only, where
+        it shortens the per-fragment code; per vertex it would only multiply the variants)."""
         shade = "gouraud" if state.shademode == "phong" else state.shademode
         if fvf.rhw:
             # Pre-transformed vertices are never lit, whatever LIGHTING says: only the vertex colours
@@ -204,7 +227,10 @@ class VariantKey:
             # interpolating them per pixel is Gouraud shading (the same interpolation, the same add).
             return cls(fvf=fvf, shade="flat" if shade == "flat" else "gouraud", lighting=False,
                        specular=state.specularenable)
-        types = tuple(sorted(light_types, key=LIGHT_TYPE_ORDER.index))
+        drops = tuple(light_drops) or ("",) * len(light_types)
+        pairs = sorted(zip(light_types, drops), key=lambda p: LIGHT_TYPE_ORDER.index(p[0]))
+        types = tuple(t for t, _ in pairs)
+        drops = tuple(d for _, d in pairs) if shade == "perpixel" and any(d for _, d in pairs) else ()
         specular = state.specularenable
         lit_specular = specular and fvf.normal and bool(types)
         sources = tuple(d3d.material_source(state, w, fvf) for w in ("diffuse", "specular", "ambient", "emissive"))
@@ -214,7 +240,7 @@ class VariantKey:
                    specular_model=state.specular_model if lit_specular else "halfway",
                    localviewer=state.localviewer if lit_specular else True,
                    normalizenormals=state.normalizenormals and fvf.normal, sources=sources,
-                   guards=guards or not types)
+                   guards=guards or not types, light_drops=drops)
 
     def uses_color(self, n: int) -> bool:
         """Whether the lighting reads vertex colour n (1: diffuse, 2: specular)."""
@@ -244,7 +270,8 @@ class VariantKey:
     def label(self) -> str:
         if self.uber:
             return f"uber/{self.fvf.name}/{self.shade}"
-        lights = "+".join(t[0] for t in self.light_types) or "none"
+        drops = self.light_drops or ("",) * len(self.light_types)
+        lights = "+".join(t[0] + (f"-{d}" if d else "") for t, d in zip(self.light_types, drops)) or "none"
         bits = [self.fvf.name, self.shade, "lit" if self.lighting else "unlit", f"lights={lights}"]
         if self.specular:
             bits.append(f"spec={self.specular_model}{'' if self.localviewer else ',nonlocal'}")
@@ -256,59 +283,139 @@ class VariantKey:
         return "/".join(bits)
 
 
-# --- lights as flat varyings ----------------------------------------------------------------------------
+def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = False) -> tuple:
+    """(VariantKey, the lights it evaluates in slot order) of one draw. `scene_lights`: the enabled
+    lights as ViewLights in slot order. No lights for pre-transformed or unlit vertices; for the uber
+    variant every enabled light; otherwise those that can reach the draw, with the clamps of the light
+    loop left out where light_sums_bounded allows."""
+    st = draw.render_state
+    if draw.fvf.rhw or not st.lighting:
+        lights = []
+    elif uber:
+        lights = list(scene_lights)
+    else:
+        box = view_box(draw, world_view)
+        lights = lights_reaching(scene_lights, box)
+        guards = not light_sums_bounded(lights, draw, world_view, material, box)
+        drops = [light_drops(v, box) for v in lights] if st.shademode == "perpixel" else ()
+        return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards, light_drops=drops), lights
+    return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
+
+
+def scene_variants(scene, draws, uber: bool = False) -> list:
+    """[(VariantKey, lights)] of each draw of the frame, as the renderer draws them."""
+    lights = slot_order(d3d.view_lights(scene.lights, scene.view))
+    return [draw_variant(lights, d, d.world @ scene.view, scene.material, uber) for d in draws]
+
+
+# --- per-pixel values as flat varyings ---------------------------------------------------------------
 #
 # Mesa's llvmpipe before 23.x loads every uniform in a fragment shader lane by lane (a gather with a
 # bounds check per component), which made those loads most of a per-pixel light's cost. A specialised
-# per-pixel variant therefore has its vertex stage copy the light values its fragment stage reads into
-# flat varyings (the same bits: flat varyings are not interpolated), as many lights as the varying
-# budget holds; the rest are read from the Lights block as before.
-
-def light_fields(key: VariantKey, light_type: str) -> list:
-    """(field, components) of struct Light that the fragment stage reads for a light of this type."""
-    fields = [("ambient", "xyz")]
-    if key.fvf.normal:
-        fields.append(("diffuse", "xyz"))
-        if key.specular:
-            fields.append(("specular", "xyz"))
-    if light_type == "directional":
-        return fields + [("direction", "xyz")]
-    fields += [("position", "xyzw"), ("attenuation", "xyz")]
-    return fields + ([("direction", "xyzw"), ("cone", "xy")] if light_type == "spot" else [])
-
+# per-pixel variant therefore builds each light it evaluates field by field (per_pixel_values): a term
+# light_drops leaves out is a constant, and the rest come from flat varyings that the vertex stage fills
+# from the Lights and Draw blocks (the same bits: flat varyings are not interpolated), as many whole
+# lights, then material values, as the varying budget holds; whatever does not fit is read from the
+# blocks as before.
 
 STRUCT_FIELDS = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")
+# The Draw block's values a fragment stage reads, as (macro, block member, components).
+MATERIAL_VALUES = {"diffuse": ("MAT_DIFFUSE", "u_mat_diffuse", "xyzw"),
+                   "specular": ("MAT_SPECULAR", "u_mat_specular", "xyz"),     # Cs.a: not per pixel
+                   "ambient": ("MAT_AMBIENT", "u_mat_ambient", "xyz"),
+                   "emissive": ("MAT_EMISSIVE", "u_mat_emissive", "xyz"),
+                   "global_ambient": ("GLOBAL_AMBIENT", "u_global_ambient", "xyz"),
+                   "base": ("BASE_COLOR", "u_base_color", "xyz"),
+                   "power": ("MAT_POWER", "u_mat_power", "")}
 
 
-def flat_lights(key: VariantKey, varying_vec4s: int) -> tuple:
-    """(vertex-stage lines, fragment-stage lines) that carry the first lights of a specialised per-pixel
-    variant in `flat vec4 v_light[]`: as many whole lights as fit in `varying_vec4s` vec4 varyings
-    besides the ones the variant has anyway. Each is a declaration and #defines (LIGHT_COPIES, LIGHTi),
-    to go in front of the lighting library; ([], []) where none fit or none are needed."""
-    if key.uber or key.shade != "perpixel" or not key.light_types:
+def light_components(key: VariantKey, i: int) -> dict:
+    """{(field, component): None (read it) or a GLSL constant} for light slot i of a per-pixel variant:
+    what its light function reads, and the value of a term it may leave out."""
+    t = key.light_types[i]
+    drops = key.light_drops[i] if key.light_drops else ""
+    read = {("ambient", c): "0.0" if "a" in drops else None for c in "xyz"}
+    if key.fvf.normal:
+        read.update({("diffuse", c): None for c in "xyz"})
+        if key.specular:
+            read.update({("specular", c): None for c in "xyz"})
+    if t == "directional":
+        return {**read, **{("direction", c): None for c in "xyz"}}
+    read.update({("position", c): None for c in "xyz"})
+    read[("position", "w")] = "3.402823466e+38" if "r" in drops else None
+    read.update({("attenuation", "x"): None, ("attenuation", "y"): "0.0" if "1" in drops else None,
+                 ("attenuation", "z"): "0.0" if "2" in drops else None})
+    if t == "spot":
+        read.update({("direction", c): None for c in "xyzw"})
+        read.update({("cone", c): None for c in "xy"})
+    return read
+
+
+def material_reads(key: VariantKey) -> list:
+    """The Draw block values d3d_lighting reads for this key (MATERIAL_VALUES keys)."""
+    cd, cs, ca, ce = key.sources
+    out = ["diffuse"] if cd == "material" else []
+    if key.specular and cs == "material":
+        out.append("specular")
+    if key.specular and key.fvf.normal and key.light_types:
+        out.append("power")
+    if ca == "material":
+        out.append("ambient")
+    if ca == "material" and ce == "material":
+        out.append("base")
+    else:
+        out += (["emissive"] if ce == "material" else []) + ["global_ambient"]
+    return out
+
+
+def per_pixel_values(key: VariantKey, varying_vec4s: int) -> tuple:
+    """(vertex-stage lines, fragment-stage lines) for a specialised per-pixel variant: a flat varying
+    array v_light[] filled by the vertex stage (LIGHT_COPIES), and the fragment stage's LIGHTi and MAT_*
+    macros built from it, from the blocks and from constants; to go in front of the lighting library.
+    `varying_vec4s`: the vec4 varyings the context allows between the stages. ([], []) where not per pixel."""
+    if key.uber or key.shade != "perpixel" or not key.lighting:
         return [], []
     budget = 4 * (varying_vec4s - 1 - int(key.fvf.normal) - int(key.uses_color(1)) - int(key.uses_color(2)))
-    comps, placed = [], []              # comps: (light slot, field, component); placed: slots carried
-    for i, t in enumerate(key.light_types):
-        mine = [(i, f, c) for f, cs in light_fields(key, t) for c in cs]
-        if len(comps) + len(mine) > budget:
-            break
-        comps += mine
-        placed.append(i)
-    if not placed:
-        return [], []
-    n = (len(comps) + 3) // 4
-    where = {c: f"v_light[{k // 4}].{'xyzw'[k % 4]}" for k, c in enumerate(comps)}
+    packed = []                          # (block expression, component) in v_light order
+    lights, mats = [], []
+    for i in range(len(key.light_types)):
+        reads = light_components(key, i)
+        mine = [(f"u_light[{i}].{f}", c) for (f, c), const in reads.items() if const is None]
+        flat = len(packed) + len(mine) <= budget
+        if flat:
+            packed += mine
+        lights.append((i, reads, flat))
+    for name in material_reads(key):
+        _, member, comps = MATERIAL_VALUES[name]
+        mine = [(member, c) for c in comps] if comps else [(member, "")]
+        flat = len(packed) + len(mine) <= budget
+        if flat:
+            packed += mine
+        mats.append((name, flat))
+    where = {p: f"v_light[{k // 4}].{'xyzw'[k % 4]}" for k, p in enumerate(packed)}
+    frag = []
+    for i, reads, flat in lights:
+        def comp(f, c):
+            const = reads.get((f, c), "0.0")
+            return const if const is not None else where[(f"u_light[{i}].{f}", c)] if flat else f"u_light[{i}].{f}.{c}"
+        members = [f"vec4({', '.join(comp(f, c) for c in 'xyzw')})" for f in STRUCT_FIELDS]
+        frag.append(f"#define LIGHT{i} Light({', '.join(members)})")
+    for name, flat in mats:
+        macro, member, comps = MATERIAL_VALUES[name]
+        if flat and comps:
+            frag.append(f"#define {macro} vec4({', '.join(where[(member, c)] for c in comps)}"
+                        f"{', 0.0' if len(comps) == 3 else ''})")
+        elif flat:
+            frag.append(f"#define {macro} {where[(member, '')]}")
+    if not packed:
+        return [], frag
+    n = (len(packed) + 3) // 4
     copies = []
     for k in range(n):
-        parts = [f"u_light[{i}].{f}.{c}" for i, f, c in comps[4 * k: 4 * k + 4]]
+        parts = [f"{m}.{c}" if c else m for m, c in packed[4 * k: 4 * k + 4]]
         copies.append(f"v_light[{k}] = vec4({', '.join(parts + ['0.0'] * (4 - len(parts)))});")
     vert = [f"flat out vec4 v_light[{n}];", f"#define LIGHT_COPIES {' '.join(copies)}"]
-    frag = [f"flat in vec4 v_light[{n}];"]
-    for i in placed:
-        members = [f"vec4({', '.join(where.get((i, f, c), '0.0') for c in 'xyzw')})" for f in STRUCT_FIELDS]
-        frag.append(f"#define LIGHT{i} Light({', '.join(members)})")
-    return vert, frag
+    return vert, [f"flat in vec4 v_light[{n}];"] + frag
 
 
 @lru_cache(maxsize=None)
@@ -321,7 +428,7 @@ def assemble(key: VariantKey, stage: str, feedback: bool = False, varying_vec4s:
     `feedback`: the vertex stage also writes colour1 and D3D's clip position (v_color1, v_clip) for
     transform feedback. `varying_vec4s`: how many vec4 varyings the context allows between the stages
     (0: none for flat light values, every light from the Lights block)."""
-    vert, frag = flat_lights(key, varying_vec4s)
+    vert, frag = per_pixel_values(key, varying_vec4s)
     lines = [GLSL_VERSION, f"// variant: {key.label}"]
     lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback)}.items()]
     lines += vert if stage == "vert" else frag

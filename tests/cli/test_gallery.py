@@ -159,7 +159,7 @@ def test_scene_facts_derived_by_hand(batch):
     assert terrain["size"] == "160x120"
     assert terrain["shade"] == "gouraud"
     assert terrain["lights"] == "3: 1 directional, 1 point, 1 spot"
-    assert terrain["variants"] == ["xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/src=c1,mat,mat,mat "
+    assert terrain["variants"] == ["xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/bounded/src=c1,mat,mat,mat "
                                    "(block[0], block[1], block[2], block[3])"]
     spot = figs[ODD_NAME]
     assert spot["shade"] == "perpixel" and spot["lights"] == "1: 1 spot"

@@ -327,10 +327,11 @@ def test_explain_terrain(capsys):
     assert "in view space" in out
     # The spot's view-space direction: View rotates (0, -1, 0) into the camera's frame.
     assert "light[2] -> slot 2: spot, position (476, 794.523, 1846.28), direction (0, -0.874665, 0.484728)" in out
-    assert "xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/src=c1,mat,mat,mat" in out
+    assert "xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/bounded/src=c1,mat,mat,mat" in out
     assert "shader variants: 1" in out
     assert "#define LIGHT_COUNT 3" in out
-    assert "#define LIGHT_CALLS directional_light(0, P, N, s); point_light(1, P, N, s); spot_light(2, P, N, s);" in out
+    assert ("#define LIGHT_CALLS directional_light(LIGHT0, P, N, E, s); point_light(LIGHT1, P, N, E, s); "
+            "spot_light(LIGHT2, P, N, E, s);") in out
     assert "diffuse  Cd·ΣLd·max(N·L,0)·Atten·Spot: live; Cd = vertex diffuse (color1)" in out
     assert "emissive Ce: dead" in out
 
@@ -356,8 +357,11 @@ def test_explain_unlit_and_lightless(scene_file, capsys):
 
 def test_explain_groups_draws_by_variant(capsys):
     rc, out, _ = run_explain([LAB / "blocks_gouraud.toml"], capsys)
-    assert rc == 0 and "shader variants: 1" in out
-    assert "(block[0], block[1], block[2], block[3])" in out
+    # The spot misses the two nearest blocks and the lamp's Range the farthest one: three light sets,
+    # and the two blocks with the same one share their variant.
+    assert rc == 0 and "shader variants: 3" in out
+    assert "lights=d+p/spec=halfway/bounded/src=c1,mat,mat,mat  (block[0], block[1])" in out
+    assert "2 of 3 lights reach it (light[2]: Range or cone misses it)" in out
     assert "81 vertices" in out and "4225 vertices" in out   # 8x8 and 64x64 blocks
 
 
