@@ -55,7 +55,7 @@ def test_top_level_keys(report):
 
 def test_groups_present(report):
     groups = {r["group"] for r in report["results"]}
-    assert {"density", "variants", "upload", "floor", "reference"} <= groups
+    assert {"density", "variants", "upload", "floor", "reference", "lights", "submit"} <= groups
     assert {r["shade"] for r in _results(report, "reference")} == {"flat", "gouraud", "perpixel"}
     for r in _results(report, "reference"):
         assert r["max_diff_vs_gl"] >= 0
@@ -71,7 +71,9 @@ def test_every_configuration_has_time_and_error(report):
             assert key in r, (r["name"], key)
         assert math.isfinite(r["ms"]) and r["ms"] > 0, r["name"]
         assert math.isfinite(r["ratio_to_floor"]) and r["ratio_to_floor"] > 0, r["name"]
-        assert r["ratio_to_floor"] == pytest.approx(r["ms"] / report["floor_ms"])
+        # each time is a multiple of the floor of its own size (the lights group has its own floor)
+        assert r["ratio_to_floor"] == pytest.approx(r["ms"] / r["floor_ms"])
+        assert r["floor_ms"] in report["floors"].values()
         if r["kind"] == "frame":      # CPU-only timings (block generation, upload) have no image
             for key in ("mean_err", "max_err", "psnr"):
                 assert r[key] is not None and math.isfinite(r[key]), (r["name"], key)
@@ -79,6 +81,67 @@ def test_every_configuration_has_time_and_error(report):
             assert r["psnr"] <= report["psnr_cap"]
         else:
             assert r["kind"] == "cpu"
+
+
+LIGHT_ROWS = {f"{kind}{shade} {label}" for kind in ("", "uber ") for shade in ("gouraud", "perpixel")
+              for label in ("8 points", "8 lamps")} | {"peer 8 points"}
+
+
+def test_lights_group_has_every_configuration_at_its_own_size(report):
+    """The terrain under eight lights at the lights size, gouraud and perpixel, specialised and uber, under
+    both light sets, and the peer; each timed against that size's floor and measured against its light
+    set's truth. Catches rows measured at the bench size, against the wrong floor or the wrong truth."""
+    rows = _results(report, "lights")
+    names = {r["name"] for r in rows}
+    w, h = report["lights_size"]
+    assert names == LIGHT_ROWS | {f"floor {w}x{h}"}
+    (floor,) = [r for r in rows if r["name"].startswith("floor")]
+    assert report["floors"][f"{w}x{h}"] == floor["ms"]
+    for r in rows:
+        assert r["size"] == [w, h] and r["floor_ms"] == floor["ms"], r["name"]
+        if r["name"].startswith("uber"):
+            # the same image as the specialised frame, bit for bit
+            assert r["max_diff_vs_specialised"] == 0, r
+    by = {r["name"]: r for r in rows}
+    # same truth, same image: specialised and uber errors are equal; the two light sets differ
+    assert by["gouraud 8 points"]["mean_err"] == by["uber gouraud 8 points"]["mean_err"]
+    assert by["gouraud 8 points"]["mean_err"] != by["gouraud 8 lamps"]["mean_err"]
+    assert by["gouraud 8 points"]["ratio_to_peer"] == pytest.approx(by["gouraud 8 points"]["ms"] / by["peer 8 points"]["ms"])
+
+
+def test_the_peer_is_timed_and_pays_for_its_shortcuts_in_error(report):
+    """The straightforward moderngl program draws the same terrain (about the same pixels: its pixel centres
+    sit half a pixel off) but without specular or Range: its error against the truth is several times the
+    exact Gouraud frame's. Catches a peer that draws nothing, or one measured on our image."""
+    by = {r["name"]: r for r in _results(report, "lights")}
+    peer, ours = by["peer 8 points"], by["gouraud 8 points"]
+    assert peer["path"] == "peer" and math.isfinite(peer["ms"]) and peer["ms"] > 0
+    assert abs(peer["pixels"] - ours["pixels"]) < 0.05 * ours["pixels"]
+    assert peer["mean_err"] > 3 * ours["mean_err"], (peer, ours)
+
+
+def test_submit_rows_split_the_unchanged_frame(report):
+    """All of an unchanged frame's submission, its draw calls alone and the renderer's own share; the parts
+    are measured on the same frames, so the share is the difference (per frame, then the median)."""
+    rows = {r["part"]: r for r in _results(report, "submit")}
+    assert set(rows) == {"frame", "calls", "renderer"}
+    for r in rows.values():
+        assert r["kind"] == "cpu" and r["ms"] > 0 and r["cells"] == 32, r
+    assert rows["calls"]["ms"] <= rows["frame"]["ms"] * 1.5
+    assert rows["renderer"]["ms"] < rows["frame"]["ms"]
+
+
+def test_only_runs_the_named_groups(gl_context):
+    """--only lights: the floor and the lights group, nothing else (no truth for the density frames, no
+    legacy context). Catches a filter that is ignored or that drops the floor every ratio needs."""
+    from app.bench import run
+    from app.bench.configs import QUICK
+    settings = dataclasses.replace(QUICK, width=64, height=48, lights_width=64, lights_height=36, warmup=1,
+                                   rounds=1, frames=1, only=("lights",))
+    report = run.run_bench(gl_context, settings, device="software")
+    assert {r["group"] for r in report["results"]} == {"floor", "lights"}
+    assert "ground_truth" not in report and report["legacy"]["included"] is False
+    assert report["only"] == ["lights"]
 
 
 def test_density_grid_complete(report):

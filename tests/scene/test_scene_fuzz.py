@@ -217,7 +217,8 @@ def _f32_finite(a) -> bool:
 def check_drawable(scene: Scene) -> None:
     """What a loaded scene hands the GPU is finite float32 data."""
     from app.scene import frame_draws
-    from app.gl.renderer import light_uniforms
+    from app.gl.renderer import lights_block
+    from app.gl.variants import slot_order
 
     assert all(isinstance(it, (Draw, Block)) for it in scene.items)
     for draw in frame_draws(scene):
@@ -232,8 +233,9 @@ def check_drawable(scene: Scene) -> None:
             assert _f32_finite(d3d.normal_matrix(wv)), draw.where
     assert _f32_finite(scene.projection)
     assert len(scene.enabled_lights) <= d3d.MAX_ACTIVE_LIGHTS
-    for name, value in light_uniforms(scene).items():
-        assert _f32_finite(value), name
+    # the Lights block as the GPU gets it (its few integers read as float32 are tiny, finite numbers)
+    block = np.frombuffer(lights_block(slot_order(d3d.view_lights(scene.lights, scene.view))), dtype="<f4")
+    assert _f32_finite(block)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -1,0 +1,148 @@
+"""No per-frame overhead for an unchanged frame: the frame is planned once (programs, vertex arrays, block
+bytes, raster states), vertex arrays are made once per program and buffers, uniform blocks are written
+only when their bytes change, and per-draw upload still copies the user's vertices on every draw."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from app.gl.renderer import Renderer
+from app.resources import ROOT
+from app.scene import frame_draws, load_scene, parse_scene
+
+TERRAIN = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"
+
+
+@pytest.fixture
+def fresh(gl_context):
+    r = Renderer(gl_context)
+    yield r
+    r.release()
+
+
+def small_terrain():
+    return load_scene(TERRAIN).with_size(64, 48)
+
+
+def test_an_unchanged_frame_is_planned_once_and_makes_no_vertex_arrays(fresh, monkeypatch):
+    """Catches a renderer that rebuilds keys, blocks or VAOs every frame (what the old one did: a VAO made
+    and released for every draw of every frame)."""
+    r = fresh
+    scene = small_terrain()
+    draws = frame_draws(scene)
+    first = r.render(scene, upload="static", draws=draws)
+    plans, vaos = [], []
+    real_plan, real_vao = r.plan_frame, r.ctx.vertex_array
+    monkeypatch.setattr(r, "plan_frame", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
+    monkeypatch.setattr(r.ctx, "vertex_array", lambda *a, **k: vaos.append(1) or real_vao(*a, **k))
+    for _ in range(5):
+        img = r.render(scene, upload="static", draws=draws)
+    assert plans == [] and vaos == []
+    assert np.array_equal(img, first)
+    # another scene with the same variants (a new object, other light colours) is planned again, once,
+    # and reuses the vertex arrays of the same programs and buffers
+    other = replace(scene, lights=tuple(replace(s, light=replace(s.light, diffuse=(0.5, 0.5, 0.5, 1.0)))
+                                        for s in scene.lights))
+    r.render(other, upload="static", draws=draws)
+    r.render(other, upload="static", draws=draws)
+    assert len(plans) == 1 and vaos == []
+
+
+class CountingBuffer:
+    """Stands in for a uniform buffer and counts the writes that reach it."""
+
+    def __init__(self, buf):
+        self.buf, self.writes = buf, 0
+
+    def write(self, data):
+        self.writes += 1
+        self.buf.write(data)
+
+    def bind_to_uniform_block(self, binding):
+        self.buf.bind_to_uniform_block(binding)
+
+    def release(self):
+        self.buf.release()
+
+
+def test_uniform_blocks_are_written_only_when_their_bytes_change(fresh):
+    """Catches blocks rewritten every frame, and (the other way) a block left holding a previous scene's
+    values: the frame after a light changes must show the change and equal a fresh renderer's."""
+    r = fresh
+    scene = small_terrain()
+    draws = frame_draws(scene)
+    r.render(scene, upload="static", draws=draws)
+    for entry in r._blocks.values():
+        entry[0] = CountingBuffer(entry[0])
+    for _ in range(3):
+        r.render(scene, upload="static", draws=draws)
+    assert sum(e[0].writes for e in r._blocks.values()) == 0
+    brighter = replace(scene, lights=tuple(replace(s, light=replace(s.light, diffuse=(1.0, 1.0, 1.0, 1.0)))
+                                           for s in scene.lights))
+    img = r.render(brighter, upload="static", draws=draws)
+    writes = {k: e[0].writes for k, e in r._blocks.items()}
+    assert sum(w for k, w in writes.items() if k[0] == "lights") >= 1
+    assert sum(w for k, w in writes.items() if k[0] == "draw") == 0      # transforms and material: unchanged
+    other = Renderer(r.ctx)
+    assert np.array_equal(img, other.render(brighter, upload="static", draws=frame_draws(brighter)))
+    other.release()
+    assert not np.array_equal(img, r.render(scene, upload="static", draws=draws))
+
+
+def test_scenes_alternating_over_the_same_draws_each_get_their_own_values(fresh):
+    """The bench alternates configurations frame by frame; each frame must be its own scene's, whatever the
+    last frame left in the shared blocks and state."""
+    r = fresh
+    scene = small_terrain()
+    draws = frame_draws(scene)
+    flat = replace(scene, lights=scene.lights[:1])
+    want = {id(s): Renderer(r.ctx) for s in (scene, flat)}
+    refs = {k: w.render(s, upload="static", draws=draws) for (k, w), s in zip(want.items(), (scene, flat))}
+    for w in want.values():
+        w.release()
+    for _ in range(3):
+        for s in (scene, flat):
+            assert np.array_equal(r.render(s, upload="static", draws=draws), refs[id(s)])
+            assert np.array_equal(r.render(s, upload="static", draws=draws, uber=True), refs[id(s)])
+
+
+def test_per_draw_upload_copies_the_user_memory_on_every_draw(fresh):
+    """DrawPrimitiveUP reads the vertices from user memory at each call: changing them between two frames
+    of the same scene and draws changes the second frame (the plan caches the draw, not its bytes), while
+    static buffers keep what they were given."""
+    r = fresh
+    data = {"target": {"width": 16, "height": 16, "clear": 0x00000000},
+            "render_state": {"lighting": False, "cullmode": "none"},
+            "draw": [{"fvf": "xyz|diffuse", "primitive": "trianglelist",
+                      "positions": [[-1.0, -1.0, 0.5], [-1.0, 1.0, 0.5], [1.0, -1.0, 0.5]],
+                      "diffuse": [0xFFFF0000] * 3}]}
+    scene = parse_scene(data, "up.toml")
+    draws = frame_draws(scene)
+    red = r.render(scene, upload="up", draws=draws)
+    draws[0].vertices["diffuse"][:] = 0xFF00FF00
+    green = r.render(scene, upload="up", draws=draws)
+    covered = red[..., 3] == 255
+    assert covered.any()
+    assert (red[covered][:, :3] == (255, 0, 0)).all() and (green[covered][:, :3] == (0, 255, 0)).all()
+    static = r.render(scene, upload="static", draws=draws)
+    draws[0].vertices["diffuse"][:] = 0xFF0000FF
+    assert np.array_equal(r.render(scene, upload="static", draws=draws), static)
+
+
+def test_flat_shading_takes_the_first_vertex_after_a_smooth_draw(fresh):
+    """The provoking vertex is GL's last for smooth draws (faster on llvmpipe, and the same pixels there)
+    and D3D9's first for flat ones, set per draw: a flat triangle drawn after a gouraud one in the same frame
+    has its first vertex's colour. Catches the state left at the last vertex."""
+    r = fresh
+    tri = [[-1.0, -1.0, 0.5], [-1.0, 1.0, 0.5], [1.0, -1.0, 0.5]]
+    data = {"target": {"width": 16, "height": 16, "clear": 0x00000000},
+            "render_state": {"lighting": False, "cullmode": "none"},
+            "draw": [{"fvf": "xyz|diffuse", "positions": [[x, y, 0.9] for x, y, _ in tri],
+                      "diffuse": [0xFF102030] * 3},
+                     {"fvf": "xyz|diffuse", "positions": tri, "diffuse": [0xFFFF0000, 0xFF00FF00, 0xFF0000FF],
+                      "render_state": {"shademode": "flat"}}]}
+    img = r.render(parse_scene(data, "flat.toml"))
+    covered = img[..., 3] == 255
+    assert (img[covered][:, :3] == (255, 0, 0)).all()
