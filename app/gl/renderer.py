@@ -152,8 +152,9 @@ def lights_block(lights: list) -> bytes:
 
 
 def draw_block(scene: Scene, draw: Draw, world_view: np.ndarray, size) -> bytes:
-    """The Draw block of `draw`: transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float64 where
-    both come from the material) and, for the uber variant, the states the specialised ones bake in."""
+    """The Draw block of `draw`: transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the
+    shader would compute it, for draws where both come from the material) and, for the uber variant, the
+    states the specialised ones bake in."""
     w = np.zeros(DRAW_WORDS, dtype=np.float64)
     f = DRAW_FIELD
     m, st, fvf = scene.material, draw.render_state, draw.fvf
@@ -166,8 +167,10 @@ def draw_block(scene: Scene, draw: Draw, world_view: np.ndarray, size) -> bytes:
     for name, value in (("mat_diffuse", m.diffuse), ("mat_ambient", m.ambient), ("mat_specular", m.specular),
                         ("mat_emissive", m.emissive), ("global_ambient", ga)):
         w[f[name]: f[name] + 4] = value
-    base = np.asarray(m.emissive[:3], np.float64) + np.asarray(m.ambient[:3], np.float64) * ga[:3]
-    w[f["base_color"]: f["base_color"] + 3] = np.clip(base, -d3d.FLT_MAX, d3d.FLT_MAX)
+    with np.errstate(over="ignore"):           # float32, as the shader would (an inf saturates, as FLT_MAX)
+        f32 = lambda v: np.asarray(v, np.float64).astype(np.float32)
+        base = f32(m.emissive[:3]) + f32(m.ambient[:3]) * f32(ga[:3])
+    w[f["base_color"]: f["base_color"] + 3] = np.clip(base.astype(np.float64), -d3d.FLT_MAX, d3d.FLT_MAX)
     w[f["pixel_offset"]: f["pixel_offset"] + 2] = (1.0 / size[0], 1.0 / size[1])
     w[f["mat_power"]] = m.power
     with np.errstate(over="ignore"):
