@@ -41,5 +41,9 @@ void main()
 #else
     vec4 color = v_color;                 // the same sum, formed per vertex (d3d9.vert)
 #endif
+#if TARGET_CLAMPS
+    frag_color = color;                   // a fixed-point colour buffer saturates what it stores (GL)
+#else
     frag_color = vec4(clamp(color.rgb, 0.0, 1.0), color.a);
+#endif
 }

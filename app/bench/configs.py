@@ -44,12 +44,12 @@ POINTS8 = _lights(Light(type="point", diffuse=(0.45 * r, 0.45 * g, 0.45 * b, 1.0
                         position=(256.0 + 512.0 * (i % 4), 260.0, 512.0 + 1024.0 * (i // 4)), range=4000.0,
                         attenuation0=0.6, attenuation1=0.0012)
                   for i, (r, g, b) in enumerate(_HUES))
-# Eight local lamps of small Range just above the terrain: each reaches one block, two reach two, so
-# per-draw culling leaves each block's variant two to four lamps of eight.
-_LAMP_AT = ((300.0, 260.0), (720.0, 700.0), (1300.0, 280.0), (1780.0, 760.0),
-            (260.0, 1380.0), (1024.0, 1800.0), (1340.0, 1300.0), (1024.0, 1024.0))
+# Eight local lamps of small Range just above the terrain, two over each block and 300 units from its
+# edges: each reaches only its own block, so per-draw culling leaves each block's variant two of eight.
+_LAMP_AT = tuple((bx + dx, bz + dz) for bz in (0.0, 1024.0) for bx in (0.0, 1024.0)
+                 for dx, dz in ((300.0, 300.0), (724.0, 724.0)))
 LAMPS8 = _lights(Light(type="point", diffuse=(1.2 * r, 1.2 * g, 1.2 * b, 1.0),
-                       specular=(0.8 * r, 0.8 * g, 0.8 * b, 1.0), position=(x, 140.0, z), range=330.0,
+                       specular=(0.8 * r, 0.8 * g, 0.8 * b, 1.0), position=(x, 140.0, z), range=250.0,
                        attenuation0=0.4, attenuation1=0.002)
                  for (x, z), (r, g, b) in zip(_LAMP_AT, _HUES))
 LIGHT_SETS = {"points8": ("8 points", POINTS8), "lamps8": ("8 lamps", LAMPS8)}

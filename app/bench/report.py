@@ -85,8 +85,9 @@ def markdown(report: dict) -> str:
     if report.get("lights_size"):
         w, h = report["lights_size"]
         lines.append(f"Lights group: the lab terrain (2x2 blocks of 32x32 cells) at {w}x{h} under eight point "
-                     "lights that each reach all of it (8 points) and under eight local lamps of Range 330 "
-                     "(8 lamps, where per-draw culling leaves each block a few), as multiples of a floor "
+                     "lights that each reach all of it (8 points) and under eight local lamps of Range 250 "
+                     "(8 lamps, two over each block: per-draw culling leaves each block its two), as multiples "
+                     "of a floor "
                      f"at {w}x{h}; the peer is the straightforward moderngl program (app/bench/peer.py).")
     if report.get("only"):
         lines.append(f"Groups run: {', '.join(report['only'])} (--only).")

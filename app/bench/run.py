@@ -26,14 +26,18 @@ reference (app.reference's NumPy renderer against GL at 32 cells; its time inclu
 generation), legacy (GL's own fixed-function lighting, app.gl.legacy_renderer: the naive glLight port,
 flat and gouraud at 8..64 cells, on a compatibility-profile context of its own, timed interleaved with
 the GLSL frames and compared with the GLSL density frame at the same cells and shade; it uploads per
-draw, its only path; left out, with a note, where no such context can be made). Density, variant and
-reference-comparison frames use static buffers and pre-built draws, so their times are the frame alone.
+draw, its only path; left out, with a note, where no such context can be made), lights (the terrain at
+1280x720 under eight point lights and under eight local lamps, specialised and uber, beside the peer:
+the straightforward moderngl program of app/bench/peer.py; rows as multiples of a floor at that size,
+errors against each light set's own truth), submit (the CPU submission of an unchanged frame, in parts:
+timing.SubmitParts). Density, variant and reference-comparison frames use static buffers and pre-built
+draws, so their times are the frame alone. Settings.only (--only) runs some groups; the floor always.
 
 The run, step by step (run_bench): open the legacy renderer if it can be (open_legacy), build the
 configurations (configs.frame_configs, block_work), the ground truth (truth_of), time everything
 (time_everything), render every frame configuration once untimed (render_images), turn times and images
 into rows group by group (floor_row, density_rows, paired_rows for variants and upload, block_rows,
-reference_rows, legacy_rows), then add the summary (convergence).
+reference_rows, legacy_rows, lights_rows, submit_rows), then add the summary (convergence).
 """
 from __future__ import annotations
 

@@ -250,8 +250,10 @@ class Renderer:
 
     # --- programs ---------------------------------------------------------------------------------
 
-    def program(self, key: VariantKey, feedback: bool = False) -> moderngl.Program:
-        slot = (key, feedback)
+    def program(self, key: VariantKey, feedback: bool = False, target_clamps: bool = True) -> moderngl.Program:
+        """The compiled variant of `key`; `target_clamps`: the colour buffer it draws into is fixed-point,
+        which saturates every colour written to it (so the fragment stage need not)."""
+        slot = (key, feedback) if target_clamps or feedback else (key, feedback, False)
         prog = self.programs.get(slot)
         if prog is None:
             vs = assemble(key, "vert", feedback=feedback, varying_vec4s=self._varying_vec4s)
@@ -259,7 +261,7 @@ class Renderer:
                 prog = self.ctx.program(vertex_shader=vs, varyings=["v_color0", "v_color1", "v_clip"])
             else:
                 prog = self.ctx.program(vertex_shader=vs, fragment_shader=assemble(
-                    key, "frag", varying_vec4s=self._varying_vec4s))
+                    key, "frag", varying_vec4s=self._varying_vec4s, target_clamps=target_clamps))
             for name, binding in (("Lights", LIGHTS_BINDING), ("Draw", DRAW_BINDING)):
                 block = prog.get(name, None)
                 if block is not None:
@@ -405,11 +407,13 @@ class Renderer:
         """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
         frame = self._scene_draws(scene) if draws is None else draws
         lights = self._scene_lights(scene)
+        # A fixed-point colour buffer (ours, RGBA8) saturates what is written to it, as the GL spec says.
+        clamps = fbo is None or all(a.dtype == "f1" for a in fbo.color_attachments)
         steps, shared = [], {}
         for i, draw in enumerate(frame):
             world_view = draw.world @ scene.view
             key, mine = draw_variant(lights, draw, world_view, scene.material, uber)
-            prog = self.program(key)
+            prog = self.program(key, target_clamps=clamps)
             buffers = self._static_buffers(draw) if upload == "static" else self._stream(i, draw)
             # Draws whose block bytes are the same (the terrain's blocks) share the buffer: no rebinding.
             blocks = tuple((binding, shared.setdefault((binding, data), (kind, i)), data) for binding, kind, data in

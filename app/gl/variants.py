@@ -423,13 +423,16 @@ def _read(name: str) -> str:
     return (SHADER_DIR / name).read_text()
 
 
-def assemble(key: VariantKey, stage: str, feedback: bool = False, varying_vec4s: int = 0) -> str:
+def assemble(key: VariantKey, stage: str, feedback: bool = False, varying_vec4s: int = 0,
+             target_clamps: bool = False) -> str:
     """GLSL source for one stage ("vert" or "frag"): version, defines, lighting library, stage file.
-    `feedback`: the vertex stage also writes colour1 and D3D's clip position (v_color1, v_clip) for
-    transform feedback. `varying_vec4s`: how many vec4 varyings the context allows between the stages
-    (0: none for flat light values, every light from the Lights block)."""
+    `feedback`: the vertex stage writes colour0, colour1 and D3D's clip position (v_color0, v_color1,
+    v_clip) for transform feedback. `varying_vec4s`: how many vec4 varyings the context allows between
+    the stages (0: none for flat light values, every light from the Lights block). `target_clamps`: the
+    colour buffer is fixed-point and saturates on write, so the output merge need not clamp."""
     vert, frag = per_pixel_values(key, varying_vec4s)
     lines = [GLSL_VERSION, f"// variant: {key.label}"]
-    lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback)}.items()]
+    lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback),
+                                               "TARGET_CLAMPS": int(target_clamps)}.items()]
     lines += vert if stage == "vert" else frag
     return "\n".join(lines) + "\n#line 1 1\n" + _read("d3d9_lighting.glsl") + "\n#line 1 2\n" + _read(f"d3d9.{stage}")

@@ -146,3 +146,26 @@ def test_flat_shading_takes_the_first_vertex_after_a_smooth_draw(fresh):
     img = r.render(parse_scene(data, "flat.toml"))
     covered = img[..., 3] == 255
     assert (img[covered][:, :3] == (255, 0, 0)).all()
+
+
+def test_a_float_target_gets_the_saturated_colour(fresh):
+    """The output merge leaves the saturation to a fixed-point colour buffer, which saturates on write; a
+    caller's float colour buffer gets a variant that saturates itself. hard/saturation pushes every
+    channel past 1: the float frame must hold 1 there, not the sum. Catches the clamp left out for any
+    target."""
+    r = fresh
+    scene = load_scene(ROOT / "assets" / "scenes" / "hard" / "saturation.toml")
+    size = (scene.target.width, scene.target.height)
+    tex = r.ctx.texture(size, 4, dtype="f4")
+    depth = r.ctx.depth_renderbuffer(size)
+    fbo = r.ctx.framebuffer(color_attachments=[tex], depth_attachment=depth)
+    try:
+        r.draw_frame(scene, fbo=fbo)
+        img = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype="f4").reshape(size[1], size[0], 4)
+        unorm = r.render(scene)
+        assert img.max() <= 1.0 and (img[..., :3] == 1.0).any()
+        # the same colours as the 8-bit frame (top row first in both), to the rounding of the 8-bit store
+        assert np.abs(np.rint(img * 255.0) - unorm).max() <= 1
+    finally:
+        for o in (fbo, tex, depth):
+            o.release()
