@@ -246,11 +246,12 @@ EIGHT.append('[[light]]\ntype = "directional"\ndiffuse = [0.2, 0.2, 0.3, 1.0]\ns
              'ambient = [0.05, 0.05, 0.05, 1.0]\ndirection = [0.3, 0.4, 1.0]')
 
 
-@pytest.mark.parametrize("varyings", [0, 12, None])
+@pytest.mark.parametrize("varyings", [0, 12, 32, None])
 def test_eight_per_pixel_lights_through_flat_varyings_are_the_uber_frame(gl_context, varyings):
     """Eight lights of all three types per pixel, some with terms left out (no ambient, no Attenuation2),
-    carried as flat varyings as far as the budget goes (None: the context's, 12 vec4: two or three lights,
-    0: none, every value from the blocks). Catches a packing that puts a value in the wrong component or
+    carried as flat varyings as far as the budget goes (32 vec4: all the context allows, 12: two or three
+    lights, 0: none, every value from the blocks; None: what this driver gets, see
+    renderer.fragment_uniforms_gathered). Catches a packing that puts a value in the wrong component or
     leaves out a term that is not zero: any of them changes pixels against the uber frame."""
     r = Renderer(gl_context)
     if varyings is not None:
@@ -260,9 +261,18 @@ def test_eight_per_pixel_lights_through_flat_varyings_are_the_uber_frame(gl_cont
     assert len(key.light_types) == 8 and any(key.light_drops)
     src = assemble(key, "frag", varying_vec4s=r._varying_vec4s)
     flat = re.search(r"flat in vec4 v_light\[(\d+)\];", src)
-    assert (flat is None) == (varyings == 0)
+    assert (flat is None) == (r._varying_vec4s == 0)
     assert np.array_equal(r.render(s), r.render(s, uber=True))
     r.release()
+
+
+def test_flat_varyings_only_where_fragment_uniforms_are_gathered():
+    from app.gl.renderer import fragment_uniforms_gathered
+    assert fragment_uniforms_gathered({"GL_RENDERER": "llvmpipe (LLVM 15.0.6, 256 bits)",
+                                       "GL_VERSION": "4.5 (Core Profile) Mesa 22.3.6"})
+    assert not fragment_uniforms_gathered({"GL_RENDERER": "llvmpipe (LLVM 15.0.6, 256 bits)",
+                                           "GL_VERSION": "4.5 (Core Profile) Mesa 25.0.7-2~bpo12+1"})
+    assert not fragment_uniforms_gathered({"GL_RENDERER": "NVIDIA GeForce", "GL_VERSION": "4.6.0 NVIDIA 550"})
 
 
 def test_unlit_perpixel_is_drawn_as_gouraud():
