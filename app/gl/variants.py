@@ -1,39 +1,219 @@
 """Shader variant keys and GLSL assembly: model only what a scene needs.
 
-A key holds exactly the render state that changes the shape of the shader: the vertex format, which
-light types sit in which slot, which terms and colour sources are live, the shade mode, LOCALVIEWER and
-NORMALIZENORMALS. Values (colours, positions, matrices) are uniforms and never enter the key, so
-changing one never recompiles. The key turns into #defines in front of the files in shaders/.
+A key holds exactly the render state that changes the shape of the shader: the vertex format, how many
+lights of each type reach the draw, which terms and colour sources are live, the shade mode, LOCALVIEWER
+and NORMALIZENORMALS. Values (colours, positions, matrices) are uniforms and never enter the key, so
+changing one never recompiles, except that a light moving into or out of a draw's reach picks another
+(cached) variant. The key turns into #defines in front of the files in shaders/.
+
+Lights are keyed by count per type, as Wine's fixed-function settings are: the enabled lights take
+their slots sorted by type (directional, point, spot), each type in index order (slot_order), so the
+same lights in another order are the same program. A point or spot light that provably cannot reach a
+draw (lights_reaching) is left out of its variant: D3D9's Range is a hard cut and a spot's cone has a
+hard outer edge, so such a light adds exactly zero to every vertex and every fragment of the draw.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Optional
+
+import numpy as np
+
 from .. import d3d
 from ..d3d import FVF, RenderState
 from ..resources import SHADER_DIR
 
 GLSL_VERSION = "#version 330 core"
 LIGHT_FUNCTIONS = {"directional": "directional_light", "point": "point_light", "spot": "spot_light"}
+LIGHT_TYPE_ORDER = ("directional", "point", "spot")     # slot order, and the codes the uber shader reads
 SOURCE_CODES = {"material": 0, "color1": 1, "color2": 2}
+MAX_LIGHTS = 8
 
+
+def slot_order(lights) -> list:
+    """The enabled lights (anything with a .type, in index order) in slot order: by type, then index."""
+    return sorted(lights, key=lambda v: LIGHT_TYPE_ORDER.index(v.type))
+
+
+# --- which lights reach a draw ----------------------------------------------------------------------
+
+# How far the float32 shader may stray from the float64 geometry here: positions, distances and
+# interpolated fragment positions carry a few float32 roundings (about 1e-7 relative each) of the
+# magnitudes involved; a light is left out only when it misses by far more than that.
+REACH_MARGIN = 1e-5
+
+
+def view_box(draw, world_view) -> Optional[tuple]:
+    """(lo, hi) view-space corners of a box holding every vertex of `draw` and so every position
+    interpolated between them, or None where none is known: World·View not affine (P = P4.xyz/P4.w is
+    not an affine map of the vertex), non-finite after the transform, or no vertices."""
+    m = np.asarray(world_view, np.float64)
+    if draw.fvf.rhw or not draw.vertex_count or not np.array_equal(m[:, 3], (0.0, 0.0, 0.0, 1.0)):
+        return None
+    pos = draw.vertices["position"]
+    lo, hi = pos.min(axis=0).astype(np.float64), pos.max(axis=0).astype(np.float64)
+    corners = np.array([[(lo, hi)[(k >> j) & 1][j] for j in range(3)] for k in range(8)])
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = corners @ m[:3, :3] + m[3, :3]
+    if not np.all(np.abs(v) < d3d.FLT_MAX):
+        return None
+    return v.min(axis=0), v.max(axis=0)
+
+
+def reaches(light: d3d.ViewLight, box: Optional[tuple]) -> bool:
+    """False only when `light` adds exactly zero everywhere in `box`: a point or spot light whose Range
+    sphere misses the box (d > Range at every point), or a spot whose outer cone misses it (rho <=
+    cos(Phi/2) at every point). Directional lights always reach; so does everything without a box."""
+    if box is None or light.type == "directional":
+        return True
+    lo, hi = box
+    p = np.asarray(light.position, np.float64)
+    rng = float(light.light.range)
+    scale = max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) + rng
+    nearest = np.clip(p, lo, hi)
+    if float(np.linalg.norm(nearest - p)) > rng + REACH_MARGIN * scale:
+        return False
+    if light.type != "spot":
+        return True
+    # The box's bounding sphere seen from the light: if even its nearest direction to the spot's axis
+    # is outside the outer cone, so is every point of the box.
+    centre, radius = (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0
+    to_centre = centre - p
+    dist = float(np.linalg.norm(to_centre))
+    if dist <= radius * (1.0 + REACH_MARGIN) + REACH_MARGIN * scale:
+        return True                                     # the light is inside (or at) the sphere
+    axis = np.asarray(light.direction, np.float64)
+    angle = math.acos(max(-1.0, min(1.0, float(np.dot(to_centre / dist, axis)))))
+    nearest_angle = max(angle - math.asin(min(1.0, radius / dist)), 0.0)
+    return math.cos(nearest_angle) >= light.cos_half_phi - REACH_MARGIN
+
+
+def light_drops(light: d3d.ViewLight, box: Optional[tuple]) -> str:
+    """What a per-pixel variant may leave out of `light`'s code for a draw in `box`, exactly: "a" when its
+    Ambient is zero (the term adds 0), "1" and "2" when Attenuation1 or 2 is zero (the term adds 0·d, d
+    finite within Range), "r" when the box lies inside its Range sphere (the cut never happens)."""
+    L = light.light
+    out = "a" if not any(L.ambient[:3]) else ""
+    if light.type == "directional":
+        return out
+    out += "1" if L.attenuation1 == 0.0 else ""
+    out += "2" if L.attenuation2 == 0.0 else ""
+    if box is not None:
+        lo, hi = box
+        p = np.asarray(light.position, np.float64)
+        scale = max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) + L.range
+        farthest = np.maximum(np.abs(lo - p), np.abs(hi - p))
+        if float(np.linalg.norm(farthest)) < L.range - REACH_MARGIN * scale:
+            out += "r"
+    return out
+
+
+def lights_reaching(lights, box: Optional[tuple]) -> list:
+    """The lights (ViewLights, slot order kept) that can add something inside `box`."""
+    return [v for v in lights if reaches(v, box)]
+
+
+# --- when the light loop needs no clamps ----------------------------------------------------------------
+
+# A bound on every product and sum of the light loop must stay this far below FLT_MAX: room for the
+# float32 roundings of the bounds themselves and for the sums of up to eight lights.
+BOUND_LIMIT = d3d.FLT_MAX / 1024.0
+
+
+def light_sums_bounded(lights, draw, world_view, material, box: Optional[tuple]) -> bool:
+    """True when, for every vertex and fragment of `draw` and these values, every product and sum of the
+    light loop (shaders/d3d9_lighting.glsl: finite1/finite3) stays below BOUND_LIMIT in magnitude, so that
+    clamping them to ±FLT_MAX changes nothing and a variant may leave the clamps out (GUARDS 0).
+
+    Bounds, in float64: |N| from the draw's normals and the normal matrix (1 with NORMALIZENORMALS; a
+    position interpolated between vertices has a normal no longer than theirs), vertex colours in 0..1,
+    Atten <= 1/(a0 + a1·dmin + a2·dmin²) with dmin the light's distance to the draw's box (Attenuation >= 0),
+    Spot <= 1, the specular factor <= max(1, |N·H|)^Power (reflect: |E·R| <= 2|N|² + 1)."""
+    st = draw.render_state
+    if draw.fvf.rhw or not st.lighting:
+        return True
+    fvf = draw.fvf
+    if not fvf.normal:
+        nmax = 0.0
+    elif st.normalizenormals:
+        nmax = 1.0 + REACH_MARGIN
+    else:
+        normals = draw.vertices["normal"].astype(np.float64)
+        nmax = float(np.linalg.norm(normals, axis=1).max(initial=0.0))
+        nmax *= float(np.linalg.norm(d3d.normal_matrix(world_view), 2)) * (1.0 + REACH_MARGIN)
+    if not nmax < BOUND_LIMIT:
+        return False
+
+    def colour(which: str) -> float:
+        if d3d.material_source(st, which, fvf) != "material":
+            return 1.0                                   # a D3DCOLOR: 0..1
+        return float(np.abs(np.asarray(getattr(material, which), np.float64)[:3]).max())
+
+    specular = st.specularenable and fvf.normal
+    if specular and material.power > 0.0:
+        base = max(1.0, nmax if st.specular_model == "halfway" else 2.0 * nmax * nmax + 1.0)
+        log_factor = material.power * math.log(base)
+        if log_factor > math.log(BOUND_LIMIT):
+            return False
+        factor = math.exp(log_factor)
+    else:
+        factor = 1.0
+    sums = np.zeros(3)                                   # ambient, diffuse, specular: sums of |terms|
+    for v in lights:
+        L = v.light
+        if L.type == "directional":
+            scale = 1.0
+        else:
+            if box is None:
+                return False                             # P unknown: P and Lpos - P unbounded
+            lo, hi = box
+            p = np.asarray(v.position, np.float64)
+            if max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) > BOUND_LIMIT:
+                return False
+            dmin = float(np.linalg.norm(np.clip(p, lo, hi) - p)) * (1.0 - REACH_MARGIN)
+            denominator = L.attenuation0 + L.attenuation1 * dmin + L.attenuation2 * dmin * dmin
+            if not denominator > 1.0 / BOUND_LIMIT:
+                return False                             # Atten can reach 1/0 (a light on the draw)
+            scale = 1.0 / denominator
+        colours = [float(np.abs(np.asarray(c, np.float64)[:3]).max()) for c in (L.ambient, L.diffuse, L.specular)]
+        terms = np.array([colours[0] * scale, colours[1] * nmax * scale,
+                          colours[2] * factor * scale if specular else 0.0])
+        if not (scale < BOUND_LIMIT and nmax * scale < BOUND_LIMIT and factor * scale < BOUND_LIMIT
+                and np.all(terms < BOUND_LIMIT)):
+            return False
+        sums += terms
+    finals = sums * [colour("ambient"), colour("diffuse"), colour("specular")]
+    emissive = colour("emissive") + colour("ambient")    # Ce + Ca·Ga, Ga <= 1
+    return bool(np.all(sums < BOUND_LIMIT) and np.all(finals < BOUND_LIMIT) and emissive < BOUND_LIMIT)
+
+
+# --- the key ------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class VariantKey:
     fvf: FVF
     shade: str                   # "flat" | "gouraud" | "perpixel" ("phong" renders as gouraud)
-    uber: bool = False           # everything live, states read from uniforms at run time
+    uber: bool = False           # everything live, states read from the Draw block at run time
     lighting: bool = True
-    light_types: tuple = ()      # type of each enabled light, in index order
+    light_types: tuple = ()      # type of each light that reaches the draw, in slot order (by type)
     specular: bool = False       # D3DRS_SPECULARENABLE
     specular_model: str = "halfway"
     localviewer: bool = True
     normalizenormals: bool = False
     sources: tuple = ("material", "material", "material", "material")  # Cd, Cs, Ca, Ce after fall-back
+    guards: bool = True          # clamp the light loop's products and sums (False: proven bounded)
+    light_drops: tuple = ()      # perpixel: per light, the terms that are zero or dead for it (light_drops)
 
     @classmethod
-    def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False) -> "VariantKey":
-        """The smallest key that renders this draw exactly: dead states are normalised away."""
+    def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False,
+                 guards: bool = True, light_drops=()) -> "VariantKey":
+        """The smallest key that renders this draw exactly: dead states are normalised away, and the
+        light types are sorted (count per type). `light_types`: those of the lights that reach it;
+        `guards`: False where light_sums_bounded proved the clamps of the light loop unnecessary;
+        `light_drops`: per light, what light_drops found it can leave out (kept for perpixel only, where
+        it shortens the per-fragment code; per vertex it would only multiply the variants)."""
         shade = "gouraud" if state.shademode == "phong" else state.shademode
         if fvf.rhw:
             # Pre-transformed vertices are never lit, whatever LIGHTING says: only the vertex colours
@@ -43,23 +223,37 @@ class VariantKey:
         if uber:
             return cls(fvf=fvf, shade=shade, uber=True)
         if not state.lighting:
-            # Unlit: only the vertex colours and whether the specular colour is added remain.
-            return cls(fvf=fvf, shade=shade, lighting=False, specular=state.specularenable)
+            # Unlit: only the vertex colours and whether the specular colour is added remain, and
+            # interpolating them per pixel is Gouraud shading (the same interpolation, the same add).
+            return cls(fvf=fvf, shade="flat" if shade == "flat" else "gouraud", lighting=False,
+                       specular=state.specularenable)
+        drops = tuple(light_drops) or ("",) * len(light_types)
+        pairs = sorted(zip(light_types, drops), key=lambda p: LIGHT_TYPE_ORDER.index(p[0]))
+        types = tuple(t for t, _ in pairs)
+        drops = tuple(d for _, d in pairs) if shade == "perpixel" and any(d for _, d in pairs) else ()
         specular = state.specularenable
-        lit_specular = specular and fvf.normal and bool(light_types)
+        lit_specular = specular and fvf.normal and bool(types)
         sources = tuple(d3d.material_source(state, w, fvf) for w in ("diffuse", "specular", "ambient", "emissive"))
         if not lit_specular:
             sources = (sources[0], "material", sources[2], sources[3])
-        return cls(fvf=fvf, shade=shade, lighting=True, light_types=tuple(light_types), specular=specular,
+        return cls(fvf=fvf, shade=shade, lighting=True, light_types=types, specular=specular,
                    specular_model=state.specular_model if lit_specular else "halfway",
                    localviewer=state.localviewer if lit_specular else True,
-                   normalizenormals=state.normalizenormals and fvf.normal, sources=sources)
+                   normalizenormals=state.normalizenormals and fvf.normal, sources=sources,
+                   guards=guards or not types, light_drops=drops)
+
+    def uses_color(self, n: int) -> bool:
+        """Whether the lighting reads vertex colour n (1: diffuse, 2: specular)."""
+        present = self.fvf.diffuse if n == 1 else self.fvf.specular
+        return present and (self.uber or not self.lighting or f"color{n}" in self.sources)
 
     def defines(self) -> dict:
         d = {"UBER": int(self.uber), "FVF_XYZRHW": int(self.fvf.rhw), "FVF_NORMAL": int(self.fvf.normal),
              "FVF_DIFFUSE": int(self.fvf.diffuse),
              "FVF_SPECULAR": int(self.fvf.specular), "SHADE_FLAT": int(self.shade == "flat"),
-             "SHADE_PERPIXEL": int(self.shade == "perpixel")}
+             "SHADE_PERPIXEL": int(self.shade == "perpixel"),
+             "USES_COLOR1": int(self.uses_color(1)), "USES_COLOR2": int(self.uses_color(2)),
+             "GUARDS": int(self.guards or self.uber)}
         if self.uber:
             return d
         d.update(LIGHTING=int(self.lighting), SPECULARENABLE=int(self.specular),
@@ -68,7 +262,7 @@ class VariantKey:
                  DIFFUSE_SOURCE=SOURCE_CODES[self.sources[0]], SPECULAR_SOURCE=SOURCE_CODES[self.sources[1]],
                  AMBIENT_SOURCE=SOURCE_CODES[self.sources[2]], EMISSIVE_SOURCE=SOURCE_CODES[self.sources[3]],
                  LIGHT_COUNT=len(self.light_types),
-                 LIGHT_CALLS=" ".join(f"{LIGHT_FUNCTIONS[t]}({i}, P, N, s);"
+                 LIGHT_CALLS=" ".join(f"{LIGHT_FUNCTIONS[t]}(LIGHT{i}, P, N, E, s);"
                                       for i, t in enumerate(self.light_types)) or "/* no lights */")
         return d
 
@@ -76,14 +270,152 @@ class VariantKey:
     def label(self) -> str:
         if self.uber:
             return f"uber/{self.fvf.name}/{self.shade}"
-        lights = "+".join(t[0] for t in self.light_types) or "none"
+        drops = self.light_drops or ("",) * len(self.light_types)
+        lights = "+".join(t[0] + (f"-{d}" if d else "") for t, d in zip(self.light_types, drops)) or "none"
         bits = [self.fvf.name, self.shade, "lit" if self.lighting else "unlit", f"lights={lights}"]
         if self.specular:
             bits.append(f"spec={self.specular_model}{'' if self.localviewer else ',nonlocal'}")
         if self.normalizenormals:
             bits.append("normalize")
+        if not self.guards:
+            bits.append("bounded")
         bits.append("src=" + ",".join(s.replace("material", "mat").replace("color", "c") for s in self.sources))
         return "/".join(bits)
+
+
+def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = False) -> tuple:
+    """(VariantKey, the lights it evaluates in slot order) of one draw. `scene_lights`: the enabled
+    lights as ViewLights in slot order. No lights for pre-transformed or unlit vertices; for the uber
+    variant every enabled light; otherwise those that can reach the draw, with the clamps of the light
+    loop left out where light_sums_bounded allows."""
+    st = draw.render_state
+    if draw.fvf.rhw or not st.lighting:
+        lights = []
+    elif uber:
+        lights = list(scene_lights)
+    else:
+        box = view_box(draw, world_view)
+        lights = lights_reaching(scene_lights, box)
+        guards = not light_sums_bounded(lights, draw, world_view, material, box)
+        drops = [light_drops(v, box) for v in lights] if st.shademode == "perpixel" else ()
+        return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards, light_drops=drops), lights
+    return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
+
+
+def scene_variants(scene, draws, uber: bool = False) -> list:
+    """[(VariantKey, lights)] of each draw of the frame, as the renderer draws them."""
+    lights = slot_order(d3d.view_lights(scene.lights, scene.view))
+    return [draw_variant(lights, d, d.world @ scene.view, scene.material, uber) for d in draws]
+
+
+# --- per-pixel values as flat varyings ---------------------------------------------------------------
+#
+# Mesa's llvmpipe before 23.x loads every uniform in a fragment shader lane by lane (a gather with a
+# bounds check per component), which made those loads most of a per-pixel light's cost. A specialised
+# per-pixel variant therefore builds each light it evaluates field by field (per_pixel_values): a term
+# light_drops leaves out is a constant, and the rest come from flat varyings that the vertex stage fills
+# from the Lights and Draw blocks (the same bits: flat varyings are not interpolated), as many whole
+# lights, then material values, as the varying budget holds; whatever does not fit is read from the
+# blocks as before.
+
+STRUCT_FIELDS = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")
+# The Draw block's values a fragment stage reads, as (macro, block member, components).
+MATERIAL_VALUES = {"diffuse": ("MAT_DIFFUSE", "u_mat_diffuse", "xyzw"),
+                   "specular": ("MAT_SPECULAR", "u_mat_specular", "xyz"),     # Cs.a: not per pixel
+                   "ambient": ("MAT_AMBIENT", "u_mat_ambient", "xyz"),
+                   "emissive": ("MAT_EMISSIVE", "u_mat_emissive", "xyz"),
+                   "global_ambient": ("GLOBAL_AMBIENT", "u_global_ambient", "xyz"),
+                   "base": ("BASE_COLOR", "u_base_color", "xyz"),
+                   "power": ("MAT_POWER", "u_mat_power", "")}
+
+
+def light_components(key: VariantKey, i: int) -> dict:
+    """{(field, component): None (read it) or a GLSL constant} for light slot i of a per-pixel variant:
+    what its light function reads, and the value of a term it may leave out."""
+    t = key.light_types[i]
+    drops = key.light_drops[i] if key.light_drops else ""
+    read = {("ambient", c): "0.0" if "a" in drops else None for c in "xyz"}
+    if key.fvf.normal:
+        read.update({("diffuse", c): None for c in "xyz"})
+        if key.specular:
+            read.update({("specular", c): None for c in "xyz"})
+    if t == "directional":
+        return {**read, **{("direction", c): None for c in "xyz"}}
+    read.update({("position", c): None for c in "xyz"})
+    read[("position", "w")] = "3.402823466e+38" if "r" in drops else None
+    read.update({("attenuation", "x"): None, ("attenuation", "y"): "0.0" if "1" in drops else None,
+                 ("attenuation", "z"): "0.0" if "2" in drops else None})
+    if t == "spot":
+        read.update({("direction", c): None for c in "xyzw"})
+        read.update({("cone", c): None for c in "xy"})
+    return read
+
+
+def material_reads(key: VariantKey) -> list:
+    """The Draw block values d3d_lighting reads for this key (MATERIAL_VALUES keys)."""
+    cd, cs, ca, ce = key.sources
+    out = ["diffuse"] if cd == "material" else []
+    if key.specular and cs == "material":
+        out.append("specular")
+    if key.specular and key.fvf.normal and key.light_types:
+        out.append("power")
+    if ca == "material":
+        out.append("ambient")
+    if ca == "material" and ce == "material":
+        out.append("base")
+    else:
+        out += (["emissive"] if ce == "material" else []) + ["global_ambient"]
+    return out
+
+
+def per_pixel_values(key: VariantKey, varying_vec4s: int) -> tuple:
+    """(vertex-stage lines, fragment-stage lines) for a specialised per-pixel variant: a flat varying
+    array v_light[] filled by the vertex stage (LIGHT_COPIES), and the fragment stage's LIGHTi and MAT_*
+    macros built from it, from the blocks and from constants; to go in front of the lighting library.
+    `varying_vec4s`: the vec4 varyings the context allows between the stages. ([], []) where not per pixel."""
+    if key.uber or key.shade != "perpixel" or not key.lighting:
+        return [], []
+    budget = 4 * (varying_vec4s - 1 - int(key.fvf.normal) - int(key.uses_color(1)) - int(key.uses_color(2)))
+    packed = []                          # (block expression, component) in v_light order
+    lights, mats = [], []
+    for i in range(len(key.light_types)):
+        reads = light_components(key, i)
+        mine = [(f"u_light[{i}].{f}", c) for (f, c), const in reads.items() if const is None]
+        flat = len(packed) + len(mine) <= budget
+        if flat:
+            packed += mine
+        lights.append((i, reads, flat))
+    for name in material_reads(key):
+        _, member, comps = MATERIAL_VALUES[name]
+        mine = [(member, c) for c in comps] if comps else [(member, "")]
+        flat = len(packed) + len(mine) <= budget
+        if flat:
+            packed += mine
+        mats.append((name, flat))
+    where = {p: f"v_light[{k // 4}].{'xyzw'[k % 4]}" for k, p in enumerate(packed)}
+    frag = []
+    for i, reads, flat in lights:
+        def comp(f, c):
+            const = reads.get((f, c), "0.0")
+            return const if const is not None else where[(f"u_light[{i}].{f}", c)] if flat else f"u_light[{i}].{f}.{c}"
+        members = [f"vec4({', '.join(comp(f, c) for c in 'xyzw')})" for f in STRUCT_FIELDS]
+        frag.append(f"#define LIGHT{i} Light({', '.join(members)})")
+    for name, flat in mats:
+        macro, member, comps = MATERIAL_VALUES[name]
+        if flat and comps:
+            frag.append(f"#define {macro} vec4({', '.join(where[(member, c)] for c in comps)}"
+                        f"{', 0.0' if len(comps) == 3 else ''})")
+        elif flat:
+            frag.append(f"#define {macro} {where[(member, '')]}")
+    if not packed:
+        return [], frag
+    n = (len(packed) + 3) // 4
+    copies = []
+    for k in range(n):
+        parts = [f"{m}.{c}" if c else m for m, c in packed[4 * k: 4 * k + 4]]
+        copies.append(f"v_light[{k}] = vec4({', '.join(parts + ['0.0'] * (4 - len(parts)))});")
+    vert = [f"flat out vec4 v_light[{n}];", f"#define LIGHT_COPIES {' '.join(copies)}"]
+    return vert, [f"flat in vec4 v_light[{n}];"] + frag
 
 
 @lru_cache(maxsize=None)
@@ -91,9 +423,16 @@ def _read(name: str) -> str:
     return (SHADER_DIR / name).read_text()
 
 
-def assemble(key: VariantKey, stage: str, feedback: bool = False) -> str:
+def assemble(key: VariantKey, stage: str, feedback: bool = False, varying_vec4s: int = 0,
+             target_clamps: bool = False) -> str:
     """GLSL source for one stage ("vert" or "frag"): version, defines, lighting library, stage file.
-    `feedback`: the vertex stage also writes D3D's clip position (v_clip) for transform feedback."""
+    `feedback`: the vertex stage writes colour0, colour1 and D3D's clip position (v_color0, v_color1,
+    v_clip) for transform feedback. `varying_vec4s`: how many vec4 varyings the context allows between
+    the stages (0: none for flat light values, every light from the Lights block). `target_clamps`: the
+    colour buffer is fixed-point and saturates on write, so the output merge need not clamp."""
+    vert, frag = per_pixel_values(key, varying_vec4s)
     lines = [GLSL_VERSION, f"// variant: {key.label}"]
-    lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback)}.items()]
+    lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback),
+                                               "TARGET_CLAMPS": int(target_clamps)}.items()]
+    lines += vert if stage == "vert" else frag
     return "\n".join(lines) + "\n#line 1 1\n" + _read("d3d9_lighting.glsl") + "\n#line 1 2\n" + _read(f"d3d9.{stage}")

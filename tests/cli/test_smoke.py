@@ -67,4 +67,4 @@ def test_diff_mismatch(tmp_path):
 def test_explain():
     rc, stdout, stderr = run("explain", SCENE)
     assert (rc, stderr) == (0, "")
-    assert stdout.startswith(f"scene: {SCENE}") and "#define LIGHT_CALLS point_light(0, P, N, s);" in stdout
+    assert stdout.startswith(f"scene: {SCENE}") and "#define LIGHT_CALLS point_light(LIGHT0, P, N, E, s);" in stdout
