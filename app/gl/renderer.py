@@ -58,11 +58,20 @@ def _mat4(m: np.ndarray) -> np.ndarray:
 
 
 def fragment_uniforms_gathered(info: dict) -> bool:
-    """Whether this driver loads each fragment-stage uniform lane by lane: Mesa's llvmpipe before 23
-    (measured: 22.3 gathers, 25.0 loads once per draw). There a per-pixel variant reads its light values
-    from flat varyings instead, 1.8x faster at eight lights; elsewhere the varyings' triangle setup costs
-    more than it saves (18% slower on Mesa 25). The pixels are the same either way (tested)."""
-    if "llvmpipe" not in str(info.get("GL_RENDERER", "")):
+    """Whether a per-pixel variant should read its light values from flat varyings: on Mesa's llvmpipe
+    before 23, which loads each fragment-stage uniform lane by lane (measured: 22.3 gathers, 25.0 loads
+    once per draw); there flat varyings are 1.8x faster at eight lights, elsewhere their triangle setup
+    costs more than it saves (18% slower on Mesa 25). The pixels are the same either way (tested).
+
+    Only at llvmpipe's 256-bit (or wider) vectors: at 128 bits (CPUs without AVX, or
+    LP_NATIVE_VECTOR_WIDTH=128) Mesa 22's JIT-compiled draw code writes past its vertex buffer once a
+    vertex carries about 20 outputs (valgrind: invalid writes under vao.render; the heap is corrupted,
+    and renders abort with "malloc(): invalid size"), so there every value comes from the blocks."""
+    renderer = str(info.get("GL_RENDERER", ""))
+    if "llvmpipe" not in renderer:
+        return False
+    bits = re.search(r"(\d+) bits", renderer)
+    if bits is None or int(bits.group(1)) < 256:
         return False
     m = re.search(r"Mesa (\d+)\.", str(info.get("GL_VERSION", "")))
     return m is not None and int(m.group(1)) < 23

@@ -6,6 +6,7 @@ every term, clamp and uniform read."""
 from __future__ import annotations
 
 import math
+import os
 import re
 import tomllib
 
@@ -17,6 +18,7 @@ import pytest
 from app import d3d
 from app.d3d import FVF, RenderState
 from app.gl.renderer import Renderer
+from app.resources import ROOT
 from app.gl.variants import (VariantKey, assemble, light_drops, light_sums_bounded, reaches, scene_variants,
                              slot_order, view_box)
 from app.scene import frame_draws, parse_scene
@@ -273,6 +275,35 @@ def test_flat_varyings_only_where_fragment_uniforms_are_gathered():
     assert not fragment_uniforms_gathered({"GL_RENDERER": "llvmpipe (LLVM 15.0.6, 256 bits)",
                                            "GL_VERSION": "4.5 (Core Profile) Mesa 25.0.7-2~bpo12+1"})
     assert not fragment_uniforms_gathered({"GL_RENDERER": "NVIDIA GeForce", "GL_VERSION": "4.6.0 NVIDIA 550"})
+    # 128-bit vectors (no AVX): Mesa 22 corrupts its heap with that many vertex outputs
+    assert not fragment_uniforms_gathered({"GL_RENDERER": "llvmpipe (LLVM 15.0.6, 128 bits)",
+                                           "GL_VERSION": "4.5 (Core Profile) Mesa 22.3.6"})
+
+
+PERPIXEL_EIGHT_LIGHTS = """
+import sys
+from app.bench.configs import base_scene, lights_scene
+from app.gl.contexts import create_context
+from app.gl.renderer import Renderer
+from app.resources import ROOT
+r = Renderer(create_context("egl", "software"))
+for _ in range(3):
+    r.render(lights_scene(base_scene(64, 36), "points8", "perpixel"))
+print(r.ctx.info["GL_RENDERER"])
+"""
+
+
+@pytest.mark.parametrize("width", ["128", "256"])
+def test_eight_per_pixel_lights_render_at_every_vector_width(width):
+    """At 128-bit vectors Mesa 22's draw code wrote past its vertex buffer when a per-pixel variant
+    carried its lights in flat varyings: the process aborted ("malloc(): invalid size"). Catches the
+    flat-varying path switched on where llvmpipe cannot take it."""
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, "-c", PERPIXEL_EIGHT_LIGHTS], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300, env={**os.environ, "LP_NATIVE_VECTOR_WIDTH": width})
+    assert p.returncode == 0, p.stderr[-500:]
+    assert f"{width} bits" in p.stdout
 
 
 def test_unlit_perpixel_is_drawn_as_gouraud():
