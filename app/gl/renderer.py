@@ -50,6 +50,24 @@ DRAW_FIELD = {"world_view": 0, "projection": 16, "normal_matrix": 32, "mat_diffu
               "pixel_offset": 68, "mat_power": 70, "lighting": 71, "specular": 72, "reflect": 73,
               "localviewer": 74, "normalizenormals": 75, "has_normal": 76, "sources": 80}
 DRAW_WORDS = 84
+DRAW_TYPES = {"world_view": "mat4", "projection": "mat4", "normal_matrix": "mat3", "pixel_offset": "vec2",
+              "mat_power": "float", "sources": "ivec4", **{k: "int" for k in ("lighting", "specular", "reflect",
+                                                                              "localviewer", "normalizenormals",
+                                                                              "has_normal")}}
+LIGHT_STRUCT = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")  # vec4 each
+
+
+def uniform_blocks() -> dict:
+    """{block name: (binding, size in bytes, [(GLSL member name, GLSL type, byte offset)])}: the std140
+    layout lights_block and draw_block write, member by member as GL names them (u_light[2].position),
+    for the porters' export (app/gl/export.py). A vector's words follow each other; a matrix is its
+    columns, each starting on 16 bytes."""
+    lights = [(f"u_light[{i}].{m}", "vec4", 4 * (i * LIGHT_WORDS + LIGHT_FIELD[m]))
+              for i in range(8) for m in LIGHT_STRUCT]
+    lights += [(f"u_light_type[{k}]", "ivec4", 4 * LIGHTS_TYPES + 16 * k) for k in range(2)]
+    lights.append(("u_light_count", "int", 4 * LIGHTS_COUNT))
+    draw = [(f"u_{name}", DRAW_TYPES.get(name, "vec4"), 4 * word) for name, word in DRAW_FIELD.items()]
+    return {"Lights": (LIGHTS_BINDING, 4 * LIGHTS_WORDS, lights), "Draw": (DRAW_BINDING, 4 * DRAW_WORDS, draw)}
 
 
 def _mat4(m: np.ndarray) -> np.ndarray:
@@ -94,6 +112,20 @@ def read_frame(fbo, size) -> np.ndarray:
     flip is needed."""
     data = fbo.read(components=4, alignment=1)
     return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
+
+
+def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
+    """[(FVF field, moderngl format, GLSL attribute or None, byte offset)] of `draw`'s vertex as `prog`
+    reads it: the D3D FVF bytes unconverted (D3DCOLOR as 4 normalized bytes, b, g, r, a), a field the
+    program does not read (None) skipped as padding."""
+    out, offset = [], 0
+    for field in draw.vertices.dtype.names:
+        f, name = ATTRIBUTE_FORMATS[field]
+        if field == "position" and draw.fvf.rhw:
+            f = "4f"                                   # D3DFVF_XYZRHW: x, y, z, rhw
+        out.append((field, f, name if prog.get(name, None) is not None else None, offset))
+        offset += ATTRIBUTE_SIZES[f]
+    return out
 
 
 def raster_state(st: d3d.RenderState, shade: str) -> tuple:
@@ -222,6 +254,7 @@ class Step:
     state: tuple                                  # raster_state()
     blocks: tuple                                 # ((binding, block key, bytes), ...)
     stream: Optional[tuple] = None                # per-draw upload: (vbo, ibo) to refill from draw
+    key: Optional[VariantKey] = None              # the variant vao.program compiles
 
 
 @dataclasses.dataclass
@@ -241,6 +274,7 @@ class Renderer:
         self.ctx = ctx
         self.programs: dict = {}
         self.compiles = 0
+        self._sources: dict = {}           # program GL name -> (vertex, fragment) source as compiled
         self._fbo = None
         self._static: dict = {}            # id(draw) -> (draw, (vbo, ibo)): static buffers
         self._streams: list = []           # per-draw upload: one (vbo, ibo) per position in the frame
@@ -270,12 +304,15 @@ class Renderer:
         slot = (key, feedback) if target_clamps or feedback else (key, feedback, False)
         prog = self.programs.get(slot)
         if prog is None:
-            vs = assemble(key, "vert", feedback=feedback, varying_vec4s=self._varying_vec4s)
+            # Stripped here, as moderngl would strip them: these are the strings glShaderSource gets.
+            vs = assemble(key, "vert", feedback=feedback, varying_vec4s=self._varying_vec4s).strip()
             if feedback:
+                fs = None
                 prog = self.ctx.program(vertex_shader=vs, varyings=["v_color0", "v_color1", "v_clip"])
             else:
-                prog = self.ctx.program(vertex_shader=vs, fragment_shader=assemble(
-                    key, "frag", varying_vec4s=self._varying_vec4s, target_clamps=target_clamps))
+                fs = assemble(key, "frag", varying_vec4s=self._varying_vec4s, target_clamps=target_clamps).strip()
+                prog = self.ctx.program(vertex_shader=vs, fragment_shader=fs)
+            self._sources[prog.glo] = (vs, fs)
             for name, binding in (("Lights", LIGHTS_BINDING), ("Draw", DRAW_BINDING)):
                 block = prog.get(name, None)
                 if block is not None:
@@ -283,6 +320,11 @@ class Renderer:
             self.programs[slot] = prog
             self.compiles += 1
         return prog
+
+    def program_sources(self, prog: moderngl.Program) -> tuple:
+        """(vertex, fragment) source of a program this renderer compiled: exactly the strings given to
+        glShaderSource (fragment None for transform feedback)."""
+        return self._sources[prog.glo]
 
     def variant_label(self, scene: Scene, draw: Draw) -> str:
         """The shader variant that draws `draw`, as explain and the gallery name it."""
@@ -326,16 +368,9 @@ class Renderer:
         vao = self._vaos.get(key)
         if vao is not None:
             return vao
-        fmt, names = [], []
-        for field in draw.vertices.dtype.names:
-            f, name = ATTRIBUTE_FORMATS[field]
-            if field == "position" and draw.fvf.rhw:
-                f = "4f"                               # D3DFVF_XYZRHW: x, y, z, rhw
-            if prog.get(name, None) is None:
-                fmt.append(f"{ATTRIBUTE_SIZES[f]}x")
-            else:
-                fmt.append(f)
-                names.append(name)
+        layout = vertex_layout(draw, prog)
+        fmt = [f if name is not None else f"{ATTRIBUTE_SIZES[f]}x" for _, f, name, _ in layout]
+        names = [name for _, _, name, _ in layout if name is not None]
         content = [(vbo, " ".join(fmt), *names)]
         if ibo is None:
             vao = self.ctx.vertex_array(prog, content)
@@ -434,7 +469,8 @@ class Renderer:
                            ((LIGHTS_BINDING, "lights", lights_block(mine)),
                             (DRAW_BINDING, "draw", draw_block(scene, draw, world_view, size))))
             steps.append(Step(draw, self._vertex_array(prog, draw, buffers), PRIMITIVE_MODES[draw.primitive],
-                              draw.index_count, raster_state(draw.render_state, key.shade), blocks, None if upload == "static" else buffers))
+                              draw.index_count, raster_state(draw.render_state, key.shade), blocks,
+                              None if upload == "static" else buffers, key))
         if upload == "static":
             # Static buffers live as long as their draws are drawn: a frame without them frees them.
             drawn = {id(d) for d in frame}
@@ -556,4 +592,5 @@ class Renderer:
         for p in self.programs.values():
             p.release()
         self.programs.clear()
+        self._sources.clear()
         self._release_framebuffer()
