@@ -1,0 +1,109 @@
+"""Time two checkouts' GL renderers back to back on the bench's 1280x720 eight-point-light terrain.
+
+Issue 17 asked for per-pixel lighting at least 2x faster than an earlier commit, measured back to back.
+An older checkout's bench has no such configuration, so the scenes are built here, with this checkout's
+app.bench.configs, pickled, and drawn by each checkout's own Renderer in its own process (the scene
+model is the same between them). Each process times a floor (clear + full-screen quad + glFinish +
+readback) and the frames (draw_frame + glFinish + readback) interleaved, and reports medians and
+multiples of its own floor; the processes alternate, so machine load hits both alike.
+
+    git worktree add /tmp/old 254a197
+    .venv/bin/python tests/tools/compare_renderers.py /tmp/old . [--runs 3]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pickle
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+CHILD = r"""
+import json, pickle, sys, time
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import moderngl
+from app.gl.contexts import create_context
+from app.gl.renderer import Renderer
+from app.scene import frame_draws
+ctx = create_context("egl", "software")
+scenes = pickle.load(open(sys.argv[2], "rb"))
+r = Renderer(ctx)
+draws = {k: frame_draws(s) for k, s in scenes.items()}
+size = (1280, 720)
+fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)], depth_attachment=ctx.depth_renderbuffer(size))
+prog = ctx.program(vertex_shader="#version 330 core\nin vec2 p; void main() { gl_Position = vec4(p, 0, 1); }",
+                   fragment_shader="#version 330 core\nout vec4 c; void main() { c = vec4(0.25, 0.5, 0.75, 1); }")
+vbo = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
+vao = ctx.vertex_array(prog, [(vbo, "2f", "p")])
+
+def floor():
+    ctx.__enter__()
+    fbo.use()
+    ctx.viewport = (0, 0, *size)
+    fbo.clear(0.1, 0.1, 0.1, 0.0, depth=1.0)
+    ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+    vao.render(moderngl.TRIANGLE_STRIP)
+    ctx.finish()
+    fbo.read(components=4, alignment=1)
+
+def frame(k):
+    def f():
+        r.draw_frame(scenes[k], upload="static", draws=draws[k])
+        ctx.__enter__()
+        ctx.finish()
+        r.read(scenes[k])
+    return f
+
+runs = {"floor": floor, **{k: frame(k) for k in scenes}}
+for f in runs.values():
+    for _ in range(3):
+        f()
+t = {k: [] for k in runs}
+for _ in range(8):
+    for k, f in runs.items():
+        for _ in range(6):
+            t0 = time.perf_counter()
+            f()
+            t[k].append(time.perf_counter() - t0)
+print(json.dumps({"renderer": ctx.info["GL_RENDERER"], "ms": {k: float(np.median(v)) * 1e3 for k, v in t.items()}}))
+"""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("checkouts", nargs=2, type=Path, help="OLD NEW: two checkouts of this project")
+    ap.add_argument("--runs", type=int, default=3, help="alternating runs of each (default 3)")
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from app.bench.configs import base_scene, lights_scene
+    scenes = {shade: lights_scene(base_scene(1280, 720), "points8", shade) for shade in ("gouraud", "perpixel")}
+    with tempfile.NamedTemporaryFile(suffix=".pkl") as f:
+        pickle.dump(scenes, f)
+        f.flush()
+        results = {str(c): [] for c in args.checkouts}
+        for _ in range(args.runs):
+            for c in args.checkouts:
+                out = subprocess.run([sys.executable, "-c", CHILD, str(c.resolve()), f.name], capture_output=True,
+                                     text=True, check=True).stdout
+                results[str(c)].append(json.loads(out.strip().splitlines()[-1]))
+    print("| checkout | run | floor ms | gouraud ms (x floor) | perpixel ms (x floor) |\n|---|---:|---:|---:|---:|")
+    for c, rows in results.items():
+        for i, r in enumerate(rows, 1):
+            ms = r["ms"]
+            print(f"| {c} | {i} | {ms['floor']:.3f} | {ms['gouraud']:.3f} ({ms['gouraud'] / ms['floor']:.2f}) | "
+                  f"{ms['perpixel']:.3f} ({ms['perpixel'] / ms['floor']:.2f}) |")
+    old, new = (results[str(c)] for c in args.checkouts)
+    for shade in ("gouraud", "perpixel"):
+        ratios = sorted(o["ms"][shade] / n["ms"][shade] for o, n in zip(old, new))
+        print(f"{shade}: old/new {ratios[len(ratios) // 2]:.2f}x (median of {len(ratios)}; "
+              f"{ratios[0]:.2f} to {ratios[-1]:.2f})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
