@@ -161,7 +161,7 @@ def main(argv=None) -> int:
         d, n = suggest(pairs[name]) if pairs[name] else (0, 0)
         if all(over(r[name], d) > n for r in results.values()):
             print(f"warning: {name}: the golden differs from every configuration by more than they differ "
-                  "from each other: stale golden? (pytest tests/test_goldens.py --update-goldens)",
+                  "from each other: stale golden? (pytest tests/compare/test_goldens.py --update-goldens)",
                   file=sys.stderr)
     # Columns whose frames match an earlier column's in every scene are folded into it.
     columns = {}
