@@ -107,15 +107,22 @@ def check_output(path, inputs=()) -> Path:
         if not stat.S_ISREG(st.st_mode):
             raise PathError(f"{shown(path)}: is {_kind(st.st_mode)}, not a regular file; refusing to "
                             "replace it with the output")
-        for inp in inputs:
-            try:
-                same = os.path.samefile(path, inp)
-            except OSError:
-                same = False
-            if same:
-                raise PathError(f"{shown(path)}: is the input {shown(inp)}; writing the output there would "
-                                "destroy it (give another output path)")
+        inp = matching_input(path, inputs)
+        if inp is not None:
+            raise PathError(f"{shown(path)}: is the input {shown(inp)}; writing the output there would "
+                            "destroy it (give another output path)")
     return Path(os.path.realpath(path))
+
+
+def matching_input(path, inputs):
+    """The first of `inputs` that is the same file as `path` (after symlinks, `..` and hard links)."""
+    for inp in inputs:
+        try:
+            if os.path.samefile(path, inp):
+                return inp
+        except OSError:
+            continue
+    return None
 
 
 # Temporary files that exist right now: removed on every exit path, signals included (remove_temporaries).

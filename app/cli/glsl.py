@@ -3,10 +3,9 @@ file per stage holding exactly the string given to glShaderSource, and DIR/varia
 its vertex layout and uniform blocks, per draw its raster state and block values (app/gl/export.py)."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-from ..files import PathError, shown
+from ..files import PathError, matching_input, shown
 from .common import (UsageError, add_context_args, add_size_args, check_output_file, make_output_dir,
                      open_context, scene_inputs, sized)
 
@@ -29,13 +28,9 @@ def register(subparsers) -> None:
 
 def check_folder(out: Path, inputs) -> None:
     """Refuse, before any work, an output folder that is an input or a file."""
-    for inp in inputs:
-        try:
-            same = os.path.samefile(out, inp)
-        except OSError:
-            same = False
-        if same:
-            raise UsageError(f"{shown(out)}: is the input {shown(inp)}; give a folder for the GLSL files")
+    inp = matching_input(out, inputs)
+    if inp is not None:
+        raise UsageError(f"{shown(out)}: is the input {shown(inp)}; give a folder for the GLSL files")
     if out.exists() and not out.is_dir():
         raise UsageError(f"{shown(out)}: is not a folder; give a folder for the GLSL files")
 

@@ -72,33 +72,14 @@ def interactive(device: Device, frame, camera, frames=None, say=print):
 
     from ..lab.keys import key_help
     from ..lab.state import LabState
-    from ..lab.window import Drag, after_frame, button_name, key_action, key_name
+    from ..lab.window import after_frame, connect
 
     image = frame()
     eye, at, fov_y, near, far = camera
     lab = LabState(replace(device.scene(), camera=Camera(eye=eye, at=at, fov_y=fov_y, near=near, far=far)),
                    shot_stem=device.title)
     say(key_help())
-    drag = Drag(lab)
-
-    def on_key(win, key, scancode, action, mods):
-        name, how = key_name(key, mods), key_action(action)
-        if name is not None and how is not None:
-            msg = lab.on_key(name, how)
-            if msg:
-                say(msg)
-
-    def on_button(win, button, action, mods):
-        name = button_name(button)
-        if name is not None and action == glfw.PRESS:
-            drag.press(name, *glfw.get_cursor_pos(win))
-        elif name is not None and action == glfw.RELEASE:
-            drag.release(name)
-
-    glfw.set_key_callback(device.window, on_key)
-    glfw.set_mouse_button_callback(device.window, on_button)
-    glfw.set_cursor_pos_callback(device.window, lambda win, x, y: drag.move(x, y))
-    glfw.set_scroll_callback(device.window, lambda win, x, y: lab.on_scroll(y))
+    connect(device.window, lab, say)
 
     view = device.GetTransform(D3DTS_VIEW)
     known = {s.index for s in lab.lights}

@@ -121,6 +121,32 @@ def after_frame(state: LabState, view: LabView, scene_path, say=print, err=_stde
     return path
 
 
+def connect(window, state: LabState, news=print) -> None:
+    """glfw's key, mouse button, cursor and wheel events of `window`, as names, into `state`; what a key
+    changes is said through `news`. The lab and the device API's exercises share it."""
+    import glfw
+    drag = Drag(state)
+
+    def on_key(win, key, scancode, action, mods):
+        name, how = key_name(key, mods), key_action(action)
+        if name is not None and how is not None:
+            msg = state.on_key(name, how)
+            if msg:
+                news(msg)
+
+    def on_button(win, button, action, mods):
+        name = button_name(button)
+        if name is not None and action == glfw.PRESS:
+            drag.press(name, *glfw.get_cursor_pos(win))
+        elif name is not None and action == glfw.RELEASE:
+            drag.release(name)
+
+    glfw.set_key_callback(window, on_key)
+    glfw.set_mouse_button_callback(window, on_button)
+    glfw.set_cursor_pos_callback(window, lambda win, x, y: drag.move(x, y))
+    glfw.set_scroll_callback(window, lambda win, x, y: state.on_scroll(y))
+
+
 def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[int] = None,
         shot: Optional[Path] = None, shot_dir: Path = Path("."), hidden: bool = False, say=print,
         news=print) -> int:
@@ -140,26 +166,8 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
         first = (str(e).strip().splitlines() or [type(e).__name__])[0]
         raise ContextError(f"no GL 3.3 context in the window: {first}") from None
     view = None
-    drag = Drag(state)
     try:
-        def on_key(win, key, scancode, action, mods):
-            name, how = key_name(key, mods), key_action(action)
-            if name is not None and how is not None:
-                msg = state.on_key(name, how)
-                if msg:
-                    news(msg)
-
-        def on_button(win, button, action, mods):
-            name = button_name(button)
-            if name is not None and action == glfw.PRESS:
-                drag.press(name, *glfw.get_cursor_pos(win))
-            elif name is not None and action == glfw.RELEASE:
-                drag.release(name)
-
-        glfw.set_key_callback(window, on_key)
-        glfw.set_mouse_button_callback(window, on_button)
-        glfw.set_cursor_pos_callback(window, lambda win, x, y: drag.move(x, y))
-        glfw.set_scroll_callback(window, lambda win, x, y: state.on_scroll(y))
+        connect(window, state, news)
         view = LabView(ctx)
         news(f"window {width}x{height}, framebuffer {'x'.join(map(str, glfw.get_framebuffer_size(window)))}, "
              f"{ctx.info.get('GL_RENDERER', '?')} ({ctx.info.get('GL_VERSION', '?')})")
