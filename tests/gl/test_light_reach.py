@@ -255,6 +255,10 @@ def test_eight_per_pixel_lights_through_flat_varyings_are_the_uber_frame(gl_cont
     lights, 0: none, every value from the blocks; None: what this driver gets, see
     renderer.fragment_uniforms_gathered). Catches a packing that puts a value in the wrong component or
     leaves out a term that is not zero: any of them changes pixels against the uber frame."""
+    bits = re.search(r"(\d+) bits", gl_context.info.get("GL_RENDERER", ""))
+    if varyings and bits is not None and int(bits.group(1)) < 256:
+        pytest.skip(f"{bits.group(0)} llvmpipe: Mesa 22's draw code overruns its vertex buffer with {varyings} "
+                    "flat varyings (the renderer never asks for that here)")
     r = Renderer(gl_context)
     if varyings is not None:
         r._varying_vec4s = varyings
