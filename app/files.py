@@ -41,10 +41,7 @@ def read_bytes(path, limit: int, what: str = "file") -> bytes:
         raise PathError(f"{shown(path)}: is a directory, not {_a(what)}") from None
     try:
         st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise PathError(f"{shown(path)}: is a directory, not {_a(what)}")
-        if not stat.S_ISREG(st.st_mode):
-            raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give {_a(what)}")
+        _refuse_irregular(path, st.st_mode, what)
         if st.st_size > limit:
             raise PathError(f"{shown(path)}: {st.st_size} bytes; {_a(what)} may have at most {limit} bytes")
         os.set_blocking(fd, True)
@@ -65,10 +62,15 @@ def check_regular_input(path, what: str = "file") -> None:
         raise PathError(f"{shown(path)}: no such file") from None
     except OSError as e:
         raise PathError(f"{shown(path)}: cannot read ({e.strerror})") from None
-    if stat.S_ISDIR(st.st_mode):
+    _refuse_irregular(path, st.st_mode, what)
+
+
+def _refuse_irregular(path, mode: int, what: str) -> None:
+    """PathError unless `mode` is a regular file's: a directory or a FIFO, device or socket is named."""
+    if stat.S_ISDIR(mode):
         raise PathError(f"{shown(path)}: is a directory, not {_a(what)}")
-    if not stat.S_ISREG(st.st_mode):
-        raise PathError(f"{shown(path)}: is not a regular file ({_kind(st.st_mode)}); give {_a(what)}")
+    if not stat.S_ISREG(mode):
+        raise PathError(f"{shown(path)}: is not a regular file ({_kind(mode)}); give {_a(what)}")
 
 
 def _a(what: str) -> str:

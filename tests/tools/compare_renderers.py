@@ -1,4 +1,4 @@
-"""Time two checkouts' GL renderers back to back on the bench's 1280x720 eight-point-light terrain.
+"""Time two checkouts' GL renderers back to back on the bench's 1280x720 eight-light terrains.
 
 Issue 17 asked for per-pixel lighting at least 2x faster than an earlier commit, measured back to back.
 An older checkout's bench has no such configuration, so the scenes are built here, with this checkout's
@@ -82,6 +82,7 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(ROOT))
     from app.bench.configs import base_scene, lights_scene
     scenes = {shade: lights_scene(base_scene(1280, 720), "points8", shade) for shade in ("gouraud", "perpixel")}
+    scenes["perpixel 8 lamps"] = lights_scene(base_scene(1280, 720), "lamps8", "perpixel")
     with tempfile.NamedTemporaryFile(suffix=".pkl") as f:
         pickle.dump(scenes, f)
         f.flush()
@@ -91,14 +92,15 @@ def main(argv=None) -> int:
                 out = subprocess.run([sys.executable, "-c", CHILD, str(c.resolve()), f.name], capture_output=True,
                                      text=True, check=True).stdout
                 results[str(c)].append(json.loads(out.strip().splitlines()[-1]))
-    print("| checkout | run | floor ms | gouraud ms (x floor) | perpixel ms (x floor) |\n|---|---:|---:|---:|---:|")
+    print("| checkout | run | floor ms | " + " | ".join(f"{k} ms (x floor)" for k in scenes) + " |\n|---|---:|---:|"
+          + "---:|" * len(scenes))
     for c, rows in results.items():
         for i, r in enumerate(rows, 1):
             ms = r["ms"]
-            print(f"| {c} | {i} | {ms['floor']:.3f} | {ms['gouraud']:.3f} ({ms['gouraud'] / ms['floor']:.2f}) | "
-                  f"{ms['perpixel']:.3f} ({ms['perpixel'] / ms['floor']:.2f}) |")
+            print(f"| {c} | {i} | {ms['floor']:.3f} | "
+                  + " | ".join(f"{ms[k]:.3f} ({ms[k] / ms['floor']:.2f})" for k in scenes) + " |")
     old, new = (results[str(c)] for c in args.checkouts)
-    for shade in ("gouraud", "perpixel"):
+    for shade in scenes:
         ratios = sorted(o["ms"][shade] / n["ms"][shade] for o, n in zip(old, new))
         print(f"{shade}: old/new {ratios[len(ratios) // 2]:.2f}x (median of {len(ratios)}; "
               f"{ratios[0]:.2f} to {ratios[-1]:.2f})")
