@@ -1,8 +1,13 @@
 """`shots`' gallery: DIR/index.html, every scene of the batch as a thumbnail linking to its PNG, with
-its size, shade modes, lights and shader variants, and every failed scene with its one-line error.
+what it shows (the first sentence of the file's opening comment), its size, shade modes, lights and
+shader variants, and every failed scene with its one-line error.
 
-The page uses relative links and inline CSS only, so the folder can be moved, uploaded as a CI
-artifact and opened anywhere.
+The shipped scenes come in the order a reader meets them: the lab (the lecture's exercise) first, then
+one of each light, the render states, and the hard cases; other scenes follow in the order given.
+Scenes are named by their path under the scenes folder (a scene from elsewhere by its path relative to
+the working folder, or its file name), never by an absolute path: a gallery uploaded from CI must not
+show the runner's home folder. The page uses relative links and inline CSS only, so the folder can be
+moved, uploaded as a CI artifact and opened anywhere.
 """
 from __future__ import annotations
 
@@ -12,9 +17,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import quote
 
-from ..files import write_text
+from ..files import shown, write_text
+from ..resources import SCENE_DIR
+from ..scene import description
 
 THUMB_WIDTH = 240
+GROUPS = ("lab", "lights", "states", "hard")      # the shipped scenes' folders, in the gallery's order
 _CSS = """body{font:14px sans-serif;background:#222;color:#ddd;margin:1em}
 a{color:#8cf}h1{font-size:20px}.grid{display:flex;flex-wrap:wrap;gap:14px}
 figure{margin:0;width:%dpx;background:#2c2c2c;padding:6px;border-radius:4px}
@@ -23,14 +31,14 @@ img.up{image-rendering:pixelated}
 figcaption{margin-top:4px;word-wrap:break-word}dl{margin:4px 0 0;font-size:12px}
 dt{color:#999;float:left;clear:left;width:5.5em}dd{margin-left:5.5em}code{font-size:11px;word-break:break-all}
 .failed{background:#422;border:1px solid #a44;padding:6px 10px;border-radius:4px}.failed li{margin:3px 0}
-.small{color:#999;font-size:12px}""" % THUMB_WIDTH
+.small{color:#999;font-size:12px}.what{margin:4px 0;font-size:12px}""" % THUMB_WIDTH
 
 
 @dataclass(frozen=True)
 class Shot:
     """One scene of the batch: rendered (png set) or failed (error set)."""
     name: str                       # the PNG's path below the folder, without .png
-    scene: str                      # the scene file as given on the command line
+    scene: str                      # the scene file, as scene_label() names it
     png: str = ""                   # the PNG's path below the folder ('' when it failed)
     size: tuple = (0, 0)            # width, height
     shade_modes: tuple = ()         # D3DRS_SHADEMODE of the draws, first use first
@@ -38,6 +46,29 @@ class Shot:
     lit: bool = True                # some draw has lighting on
     variants: tuple = ()            # (VariantKey.label, (draw, ...)), first use first
     error: str = ""
+    description: str = ""           # what the scene shows, from the file's opening comment
+    group: int = len(GROUPS)        # its place in the gallery: GROUPS' index, or after them
+
+
+def group(scene_file) -> int:
+    """GROUPS' index of the scenes-folder folder holding scene_file; len(GROUPS) for any other."""
+    try:
+        top = Path(scene_file).absolute().relative_to(SCENE_DIR.absolute()).parts[0]
+    except (ValueError, IndexError):
+        return len(GROUPS)
+    return GROUPS.index(top) if top in GROUPS else len(GROUPS)
+
+
+def scene_label(scene_file) -> str:
+    """'lab/terrain_gouraud.toml' for a shipped scene; a scene from elsewhere by its path relative to
+    the working folder, else by its file name: never an absolute path."""
+    path = Path(scene_file).absolute()
+    for base in (SCENE_DIR, Path.cwd()):
+        try:
+            return path.relative_to(Path(base).absolute()).as_posix()
+        except ValueError:
+            pass
+    return path.name
 
 
 def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
@@ -45,7 +76,8 @@ def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
     groups: dict = {}
     for d, label in zip(draws, labels):
         groups.setdefault(label, []).append(d.where)
-    return Shot(name=name, scene=str(scene_file), png=png.as_posix(),
+    return Shot(name=name, scene=scene_label(scene_file), description=description(scene_file),
+                group=group(scene_file), png=png.as_posix(),
                 size=(scene.target.width, scene.target.height),
                 shade_modes=tuple(dict.fromkeys(d.render_state.shademode for d in draws)),
                 lights=tuple(s.light.type for s in scene.enabled_lights),
@@ -54,7 +86,15 @@ def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
 
 
 def failed(name: str, scene_file, error: str) -> Shot:
-    return Shot(name=name, scene=str(scene_file), error=error)
+    """A scene that did not render; its error names the file by scene_label(), as its card would."""
+    label = scene_label(scene_file)
+    return Shot(name=name, scene=label, error=error.replace(shown(scene_file), label), group=group(scene_file))
+
+
+def gallery_order(shots) -> list:
+    """The lab, lights, states and hard scenes of the scenes folder first, in that order; the rest after,
+    each group in the order given."""
+    return sorted(shots, key=lambda s: s.group)
 
 
 def lights_text(shot: Shot) -> str:
@@ -73,7 +113,8 @@ def _figure(s: Shot) -> str:
     variants = "".join(f"<dd><code>{e(label)}</code> ({e(', '.join(wheres))})</dd>" for label, wheres in s.variants)
     return (f'<figure><a href="{href}"><img src="{href}"{pixelated} width="{THUMB_WIDTH}" height="{th}" '
             f'loading="lazy" alt="{e(s.name)}"></a><figcaption><a href="{href}">{e(s.name)}</a>'
-            f'<div class="small">{e(s.scene)}</div><dl>'
+            + (f'<p class="what">{e(s.description)}</p>' if s.description else "")
+            + f'<div class="small">{e(s.scene)}</div><dl>'
             f"<dt>size</dt><dd>{w}x{h}</dd>"
             f"<dt>shade</dt><dd>{e(', '.join(s.shade_modes)) or 'no draws'}</dd>"
             f"<dt>lights</dt><dd>{e(lights_text(s))}</dd>"
@@ -83,6 +124,7 @@ def _figure(s: Shot) -> str:
 def gallery_html(shots, title: str = "shots", note: str = "") -> str:
     """The page: a summary, the failed scenes with their errors, then a thumbnail per rendered scene."""
     e = html.escape
+    shots = gallery_order(shots)
     ok = [s for s in shots if not s.error]
     bad = [s for s in shots if s.error]
     head = f"{len(ok)} of {len(shots)} scenes rendered" + (f", {len(bad)} failed" if bad else "")

@@ -8,10 +8,10 @@ from .blocks import BLOCK_FVF, block_draw, block_indices, block_vertices, gradie
 from .frame import frame_draws
 from .heightfield import HeightField
 from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
-from .reader import SceneError
+from .reader import SceneError, description
 from .sections import load_scene, parse_scene
 from .terrain import Terrain
 
 __all__ = ["BLOCK_FVF", "block_draw", "block_indices", "block_vertices", "gradient_colors", "frame_draws",
-           "HeightField", "Block", "Camera", "Draw", "HeightFieldSpec", "Scene", "Target", "SceneError",
+           "HeightField", "Block", "Camera", "Draw", "HeightFieldSpec", "Scene", "Target", "SceneError", "description",
            "load_scene", "parse_scene", "Terrain"]

@@ -70,6 +70,31 @@ def read_toml(path) -> tuple:
         raise SceneError(path, "", None, "malformed TOML: arrays or inline tables nested too deeply") from None
 
 
+_SENTENCE = re.compile(r"(.+?[.!?])(?=\s|$)", re.S)
+
+
+def description(path) -> str:
+    """The first sentence of the comment a scene file opens with (every shipped scene says there what it
+    shows), on one line; '' when the file opens with something else or cannot be read. The gallery's
+    caption: tomllib drops comments, so this reads the file's first lines itself."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 16).decode("utf-8", errors="replace").removeprefix("\ufeff")
+    except OSError:
+        return ""
+    lines = []
+    for line in head.splitlines():
+        line = line.strip()
+        if not line.startswith("#"):
+            if line or lines:
+                break
+            continue
+        lines.append(line.lstrip("#").strip())
+    text = " ".join(x for x in lines if x)
+    m = _SENTENCE.match(text)
+    return (m.group(1) if m else text).replace("\x00", "")
+
+
 class Reader:
     """Typed access to TOML values with messages that name file, table and key."""
 

@@ -1,6 +1,7 @@
-"""`shots` writes DIR/index.html: one thumbnail per rendered scene linking to its PNG, with size, shade
-modes, lights and variant keys, and every failed scene listed with its error. Checked by parsing the
-page with the standard library's html.parser, on a batch with a broken scene and hostile file names."""
+"""`shots` writes DIR/index.html: one thumbnail per rendered scene linking to its PNG, with what it shows,
+its path under the scenes folder, size, shade modes, lights and variant keys, the lab scenes first, and
+every failed scene listed with its error. Checked by parsing the page with the standard library's
+html.parser, on a batch with a broken scene and hostile file names, given out of the gallery's order."""
 from __future__ import annotations
 
 import shutil
@@ -11,7 +12,9 @@ from urllib.parse import unquote, urlsplit
 
 import pytest
 
+from app.cli.gallery import GROUPS, Shot, gallery_order, group, scene_label
 from app.resources import ROOT, SCENE_DIR
+from app.scene import description
 
 VOID = {"img", "meta", "br", "hr", "link", "input"}
 
@@ -91,7 +94,7 @@ def batch(tmp_path_factory):
     index = out / "index.html"
     assert index.is_file(), p.stderr
     raw = index.read_text(encoding="utf-8")
-    return {"proc": p, "out": out, "raw": raw, "tree": Tree(raw).root, "bad": bad}
+    return {"proc": p, "out": out, "raw": raw, "tree": Tree(raw).root, "bad": bad, "tmp": tmp}
 
 
 def test_the_batch_fails_for_the_broken_scene_and_still_writes_the_gallery(batch):
@@ -124,15 +127,68 @@ def test_every_png_written_is_linked_and_every_link_exists(batch):
 def test_each_scene_is_shown_once_rendered_or_failed(batch):
     tree = batch["tree"]
     shown = [next(f.find_all("figcaption")).children[0].text() for f in tree.find_all("figure")]
-    assert shown == ["states/unlit_strip_fan", "lab/terrain_gouraud", ODD_NAME]
+    # given as states, lab, (bad), odd: the lab scene comes first, the scene from elsewhere last
+    assert shown == ["lab/terrain_gouraud", "states/unlit_strip_fan", ODD_NAME]
     failed = [li.text() for div in tree.find_all("div") if div.attrs.get("class") == "failed"
               for li in div.find_all("li")]
     assert len(failed) == 1 and failed[0].startswith(BAD_NAME)
-    # the error shown is the one line shots printed, naming the file and the unknown table
+    # the error shown is the one line shots printed, naming the file and the unknown table, with the
+    # file named by its file name instead of the absolute path it was given by
     line = next(ln for ln in batch["proc"].stderr.splitlines() if "error:" in ln)
     error = line.split("error: ", 1)[1]
-    assert failed[0].endswith(": " + error)
     assert str(batch["bad"]) in error and "render_state2" in error
+    assert failed[0].endswith(": " + error.replace(str(batch["bad"]), f"{BAD_NAME}.toml"))
+
+
+def test_no_absolute_path_of_this_machine_is_shown(batch):
+    raw = batch["raw"]
+    for folder in (batch["tmp"], ROOT, SCENE_DIR):
+        assert str(folder) not in raw, f"the page shows this machine's folder {folder}"
+
+
+def test_each_card_says_what_the_scene_shows_and_names_it_under_the_scenes_folder(batch):
+    cards = {}
+    for fig in batch["tree"].find_all("figure"):
+        cap = next(fig.find_all("figcaption"))
+        what = [p.text() for p in cap.find_all("p") if p.attrs.get("class") == "what"]
+        small = [d.text() for d in cap.find_all("div") if d.attrs.get("class") == "small"]
+        cards[cap.children[0].text()] = (what, small)
+    # the first sentence of lab/terrain_gouraud.toml's opening comment, read off the file by eye
+    assert cards["lab/terrain_gouraud"] == (
+        ["The lab's second exercise: four 32x32 blocks made at run time and drawn as one terrain (2x2, cell "
+         "width 32, rolling waves), lit by a sun, a point lamp and a spot, shaded gouraud."],
+        ["lab/terrain_gouraud.toml"])
+    assert cards["states/unlit_strip_fan"][1] == ["states/unlit_strip_fan.toml"]
+    assert cards["states/unlit_strip_fan"][0][0].startswith("LIGHTING FALSE: colour0 is the vertex diffuse")
+    assert cards[ODD_NAME][1] == [f"{ODD_NAME}.toml"]      # from elsewhere: its file name only
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("# One light. More words.\n[target]\n", "One light."),
+    ("\ufeff\n\n#   Split over\n# two lines: a, b.\n# Then more.\n", "Split over two lines: a, b."),
+    ("#No full stop at all\n[target]\n# later comment.\n", "No full stop at all"),
+    ("# Values 0..1 and 1.5 stay. End.\n", "Values 0..1 and 1.5 stay."),
+    ("[target]\n# a comment after a table is not the description.\n", ""),
+    ("", ""),
+])
+def test_description_is_the_first_sentence_of_the_opening_comment(tmp_path, text, expected):
+    p = tmp_path / "s.toml"
+    p.write_text(text, encoding="utf-8")
+    assert description(p) == expected
+    assert description(tmp_path / "missing.toml") == ""
+
+
+def test_gallery_order_is_lab_lights_states_hard_then_the_rest(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine").mkdir()
+    files = [SCENE_DIR / "hard" / "grazing.toml", tmp_path / "mine" / "a.toml", SCENE_DIR / "states" / "xyzrhw.toml",
+             SCENE_DIR / "lab" / "blocks_flat.toml", SCENE_DIR / "lights" / "point.toml",
+             SCENE_DIR / "lab" / "terrain_flat.toml", tmp_path.parent / "b.toml"]
+    shots = [Shot(name=str(i), scene=scene_label(f), group=group(f)) for i, f in enumerate(files)]
+    assert [s.scene for s in gallery_order(shots)] == [
+        "lab/blocks_flat.toml", "lab/terrain_flat.toml", "lights/point.toml", "states/xyzrhw.toml",
+        "hard/grazing.toml", "mine/a.toml", "b.toml"]
+    assert GROUPS == ("lab", "lights", "states", "hard")
 
 
 def test_names_and_errors_are_escaped(batch):
