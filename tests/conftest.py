@@ -13,7 +13,7 @@ import pytest
 
 def pytest_addoption(parser):
     parser.addoption("--update-goldens", action="store_true", default=False,
-                     help="rewrite assets/golden/*.png from the current renderer instead of comparing")
+                     help="rewrite assets/golden/**/*.png from the current renderer instead of comparing")
 
 
 @pytest.fixture(scope="session")

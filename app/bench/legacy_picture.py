@@ -1,5 +1,5 @@
-"""The README's "What a glLight port loses" picture: one lab frame drawn by the GLSL path (D3D9-exact),
-by the legacy path (GL's fixed function, the naive glLight port), and their difference as
+"""The "What a glLight port loses" picture of docs/porting.md: one lab frame drawn by the GLSL path
+(D3D9-exact), by the legacy path (GL's fixed function, the naive glLight port), and their difference as
 app.compare.diff's heat map, side by side and labelled.
 
     python -m app.bench.legacy_picture [-o assets/readme/legacy.png] [--scene SCENE]
@@ -63,7 +63,7 @@ def difference(legacy_frame, glsl_frame) -> dict:
 def picture(glsl_frame, legacy_frame, scene_name: str, gl_renderer: str = ""):
     """Three labelled panels (GLSL, legacy, heat-map difference) and the heat map's scale, as a matplotlib
     Figure on the Agg canvas, laid out in pixels so each frame is shown 1:1. The frames are (image,
-    coverage) as frames() gives them. Text is large: the README shows the picture at about half size."""
+    coverage) as frames() gives them. Text is large: docs/porting.md shows the picture at about half size."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -107,13 +107,14 @@ def picture(glsl_frame, legacy_frame, scene_name: str, gl_renderer: str = ""):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m app.bench.legacy_picture",
                                 description="One frame by the GLSL path, the legacy path and their difference, "
-                                            "side by side: the README's \"What a glLight port loses\" picture.")
+                                            "side by side: the \"What a glLight port loses\" picture of "
+                                            "docs/porting.md.")
     p.add_argument("-o", "--output", default=str(OUTPUT), help=f"PNG to write (default {OUTPUT.relative_to(ROOT)})")
     p.add_argument("--scene", default=str(SCENE), help="scene file (default the lab terrain)")
     args = p.parse_args(argv)
     scene_path = Path(args.scene).resolve()
     try:
-        scene = load_scene(scene_path)      # at its own size: the numbers are the README table's
+        scene = load_scene(scene_path)      # at its own size: the numbers of docs/porting.md's table
         hf = scene.heightfield
         output = check_output(args.output, inputs=[scene_path] + ([hf.image] if hf and hf.image else []))
     except (SceneError, PathError) as e:

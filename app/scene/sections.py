@@ -1,5 +1,5 @@
 """The scene file's sections ([target], [camera], [[light]], [[draw]], [[block]], ...) parsed into the
-scene model (../shared/spec/scene-format.md), with every rule of the spec's validation list.
+scene model (docs/scene-format.md), with every rule of the spec's validation list.
 
 The parsers check every key against the contract and raise SceneError with one line naming the file,
 the table and the key, so the renderers can trust what they are given and never see a NaN they did not
@@ -89,7 +89,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
                 ("transform", "world") if "world" in transform else view_key)
             if isinstance(item, Block):
                 _check_block_extent(r, item, t, heightfield)
-                wv = d3d.translation(*blocks[0].origin) @ item.world @ view   # as geometry.block_draw
+                wv = d3d.translation(*blocks[0].origin) @ item.world @ view   # as app.scene.block_draw
                 has_normal = True
             elif item.fvf.rhw:
                 continue                       # pre-transformed: World and View never touch it

@@ -1,4 +1,4 @@
-"""The README's legacy picture (app.bench.legacy_picture): three panels shown 1:1 and the numbers in
+"""The legacy picture of docs/porting.md (app.bench.legacy_picture): three panels shown 1:1 and the numbers in
 its title. NumPy and matplotlib only: the frames are made up here, so no GL is needed."""
 from __future__ import annotations
 

@@ -209,7 +209,7 @@ def test_scene_facts_derived_by_hand(batch):
                                  "xyz|diffuse|specular/gouraud/unlit/lights=none/spec=halfway/src=mat,mat,mat,mat"
                                  " (draw[1])",
                                  "xyz/gouraud/unlit/lights=none/src=mat,mat,mat,mat (draw[2])"]
-    # lab/terrain_gouraud: a sun, a point lamp and a spot; four blocks sharing one variant (the README's
+    # lab/terrain_gouraud: a sun, a point lamp and a spot; four blocks sharing one variant (docs/porting.md's
     # `explain` output), grouped into one entry
     terrain = figs["lab/terrain_gouraud"]
     assert terrain["size"] == "160x120"

@@ -1,6 +1,6 @@
 """Frames drawn through the device API: the same pixels as the same frame written as a scene file, each
 draw with the state in force at its call (UP data copied at the call), D3D9's defaults, and colours
-worked out by hand from ../shared/spec/d3d9-lighting.md.
+worked out by hand from docs/d3d9-lighting.md.
 
 Most frames use identity transforms, so a vertex's x, y are its NDC position: x -1..1 spans the
 columns, y 1..-1 the rows (the top row first), and a 16x16 back buffer's left half is columns 0..7.

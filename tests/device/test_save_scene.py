@@ -131,14 +131,14 @@ def test_save_scene_refuses_a_folder_and_leaves_nothing_behind(tmp_path):
 
 
 def test_readme_example_runs_and_its_saved_scene_gives_its_pixels(renderer, tmp_path, monkeypatch):
-    """The first example of README's "The device API" section, run as written."""
+    """The example of docs/device-api.md ("An example: one block of the lab"), run as written."""
     import re
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## The device API"):text.index("## How D3D9 maps onto GL")]
+    text = (ROOT / "docs" / "device-api.md").read_text(encoding="utf-8")
+    section = text[text.index("## An example: one block of the lab"):text.index("## From the lecture's C++")]
     example = re.findall(r"```python\n(.*?)```", section, re.S)[0]
     monkeypatch.chdir(tmp_path)
     ns = {}
-    exec(compile(example, "README.md", "exec"), ns)
+    exec(compile(example, "docs/device-api.md", "exec"), ns)
     ns["device"].close()
     assert ns["image"].shape == (480, 640, 4)
     np.testing.assert_array_equal(renderer.render(load_scene(tmp_path / "frame.toml")), ns["image"])

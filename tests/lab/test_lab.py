@@ -524,7 +524,7 @@ def test_zoom_limit_follows_the_terrain_and_an_explicit_projection():
 
 
 def _ground(eye) -> float:
-    """terrain_gouraud's height field by README's formula: 70 sin(2πx/700) cos(2πz/520)."""
+    """terrain_gouraud's height field by docs/scene-format.md's formula: 70 sin(2πx/700) cos(2πz/520)."""
     return 70.0 * math.sin(2 * math.pi * eye[0] / 700.0) * math.cos(2 * math.pi * eye[2] / 520.0)
 
 
