@@ -91,3 +91,12 @@ def test_python_example(page, mark, body, tmp_path, monkeypatch):
         for v in list(ns.values()):
             if type(v).__name__ == "Device":
                 v.close()
+
+
+def test_device_api_page_names_every_public_name_and_method():
+    """A name exported by app.device, or a Device method, that docs/device-api.md never mentions."""
+    import app.device as d3d9
+    text = (ROOT / "docs" / "device-api.md").read_text(encoding="utf-8")
+    methods = [n for n in vars(d3d9.Device) if not n.startswith("_")]
+    missing = [n for n in [*d3d9.__all__, *methods] if not re.search(rf"(?<![\w]){re.escape(n)}(?![\w])", text)]
+    assert not missing, f"docs/device-api.md does not mention {', '.join(missing)}"
