@@ -1,7 +1,7 @@
 """The examples of README.md and docs/ are true: every TOML block loads as a scene file (those marked
 `<!-- whole scene -->` also render, with GL and the NumPy reference agreeing, and are not a blank
 frame; those marked `<!-- refused: MESSAGE -->` are refused with that message), and every Python block
-runs as written (unless marked `<!-- not run: REASON -->`, with the reason).
+runs as written (unless marked `<!-- no-run: REASON -->`, with the reason).
 
 A key renamed in the loader, a default changed, or an API call renamed breaks a page here before it
 misleads a reader.
@@ -79,8 +79,8 @@ def test_toml_example(page, mark, body, tmp_path, renderer):
 
 @pytest.mark.parametrize("page, mark, body", PYTHON)
 def test_python_example(page, mark, body, tmp_path, monkeypatch):
-    if mark.startswith("not run:"):
-        assert mark.removeprefix("not run:").strip(), "say why the block is not run"
+    if mark.startswith("no-run:"):
+        assert mark.removeprefix("no-run:").strip(), "say why the block is not run"
         pytest.skip(mark)
     assert mark == "", f"unknown mark {mark!r}"
     monkeypatch.chdir(tmp_path)
