@@ -2,16 +2,14 @@
 
 Set* calls change the device state (checked by the scene loader's own rules, so a refused call leaves
 the state as it was); each Draw*UP call copies its vertices and indices at the call, together with the
-states, transforms, lights and material in force, as one scene-model Draw; Present() renders the frame
-with the same Renderer as `render`. Consecutive draws that share View, Projection, lights and material
-are one scene; a frame whose lights, material or View change between draws is drawn as several scenes
-into one back buffer (depth kept), so every draw sees what was in force at its call. scene() and
-save_scene() give the last frame as one scene file, which holds one of each.
+states, transforms, lights and material in force, as one scene-model Draw; Present() turns the frame
+into one Scene (the state most draws share is the frame's, a draw carries its own where it differs) and
+renders it with the same Renderer as `render`. scene() and save_scene() give that Scene and its file.
 """
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Optional
 
@@ -21,7 +19,7 @@ from .. import d3d
 from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
 from ..gl.contexts import ContextError, GlfwError, create_context, create_window, gl_proc_address, make_current
 from ..gl.renderer import Renderer
-from ..scene import Draw, Scene, SceneError, Target
+from ..scene import Draw, DrawState, Scene, SceneError, Target
 from ..scene.reader import Reader
 from ..scene.sections import (check_light_in_view, check_rhw, check_world_view, parse_light, parse_material,
                               parse_render_state, parse_target)
@@ -39,52 +37,46 @@ GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000
 _windows_open = 0                  # glfw is terminated when the last window closes
 
 
-@dataclass(frozen=True, eq=False)
-class FrameState:
-    """What a draw shares with the whole of a scene file: View, Projection, the lights, the material."""
-    view: np.ndarray
-    projection: np.ndarray
-    lights: tuple                  # LightSlot, in index order
-    material: Material
-
-    def same(self, other: "FrameState") -> bool:
-        return self is other or (np.array_equal(self.view, other.view)
-                                 and np.array_equal(self.projection, other.projection)
-                                 and self.lights == other.lights and self.material == other.material)
-
-    def what_differs(self, other: "FrameState") -> str:
-        """'the material' or 'D3DTS_VIEW and the lights': what a scene file could not hold twice."""
-        parts = [name for name, same in (
-            ("D3DTS_VIEW", np.array_equal(self.view, other.view)),
-            ("D3DTS_PROJECTION", np.array_equal(self.projection, other.projection)),
-            ("the lights", self.lights == other.lights), ("the material", self.material == other.material))
-            if not same]
-        return " and ".join(parts)
+def _most_common(values: list, same):
+    """The value most draws share (the first of those tied): the scene file's default for it."""
+    groups = []                                    # [value, count], in first-use order
+    for v in values:
+        for g in groups:
+            if same(g[0], v):
+                g[1] += 1
+                break
+        else:
+            groups.append([v, 1])
+    return max(groups, key=lambda g: g[1])[0]
 
 
 @dataclass(frozen=True, eq=False)
 class Frame:
     target: Target
-    draws: tuple                   # (Draw, FrameState), in call order
-    state: FrameState              # in force at Present (the frame's, when it has no draws)
+    draws: tuple                   # Draws, in call order, each with the full DrawState in force at it
+    state: DrawState               # in force at Present (the frame's, when it has no draws)
     render_state: RenderState
     world: np.ndarray
 
-    def scenes(self, path: Path) -> list:
-        """The frame as scenes of consecutive draws that share a FrameState (one for most frames)."""
-        groups = []
-        for draw, state in self.draws:
-            if groups and groups[-1][0].same(state):
-                groups[-1][1].append(draw)
-            else:
-                groups.append((state, [draw]))
-        if not groups:
-            groups = [(self.state, [])]
-        return [Scene(path=path, target=self.target,
-                      world=draws[0].world if draws else self.world, view=s.view, projection=s.projection,
-                      camera=None, render_state=draws[0].render_state if draws else self.render_state,
-                      material=s.material, lights=s.lights, items=tuple(draws), heightfield=None)
-                for s, draws in groups]
+    def scene(self, path: Path) -> Scene:
+        """The frame as one scene: the View, Projection, material and lights most draws share are the
+        frame's, and a draw carries its own only where it differs (so the scene file stays readable)."""
+        states = [(d.view, d.projection, d.material, d.lights) for d in self.draws] or [
+            (self.state.view, self.state.projection, self.state.material, self.state.lights)]
+        eq = lambda a, b: a is b or a == b
+        view = _most_common([s[0] for s in states], lambda a, b: a is b or np.array_equal(a, b))
+        proj = _most_common([s[1] for s in states], lambda a, b: a is b or np.array_equal(a, b))
+        material = _most_common([s[2] for s in states], eq)
+        lights = _most_common([s[3] for s in states], eq)
+        own = lambda mine, frame, same: None if same(mine, frame) else mine
+        arr = lambda a, b: a is b or np.array_equal(a, b)
+        draws = tuple(replace(d, view=own(d.view, view, arr), projection=own(d.projection, proj, arr),
+                              material=own(d.material, material, eq), lights=own(d.lights, lights, eq))
+                      for d in self.draws)
+        return Scene(path=path, target=self.target, world=draws[0].world if draws else self.world, view=view,
+                     projection=proj, camera=None,
+                     render_state=draws[0].render_state if draws else self.render_state,
+                     material=material, lights=lights, items=draws, heightfield=None)
 
 
 def _frozen(m: np.ndarray) -> np.ndarray:
@@ -141,9 +133,9 @@ class Device:
         self._fvf = 0
         self._in_scene = False
         self._clear = (0xFF000000, 1.0)              # of the last Clear: every frame starts with it
-        self._frame_state: Optional[FrameState] = None
-        self._draws: list = []                       # (Draw, FrameState) of the frame being recorded
-        self._presented: Optional[Frame] = None
+        self._frame_state: Optional[DrawState] = None  # View, Projection, material, lights now in force
+        self._draws: list = []                       # the Draws of the frame being recorded
+        self._presented: Optional[tuple] = None    # (Frame, its Scene) of the last Present
         self._window_closed = False
         self.window = None                           # the glfw window, for key and mouse callbacks
         if window:
@@ -429,15 +421,16 @@ class Device:
         verts = self._vertices(call, vertex_data, fvf, first, keep, first + num)
         self._record(call, primitive, fvf, verts, (idx - first).astype(np.uint16))
 
-    def _current_frame_state(self) -> FrameState:
+    def _current_frame_state(self) -> DrawState:
+        """The state draws share until a Set* call changes it (the same objects: renderers cache by them)."""
         if self._frame_state is None:
-            self._frame_state = FrameState(view=self._transforms[D3DTS_VIEW],
-                                           projection=self._transforms[D3DTS_PROJECTION],
-                                           lights=tuple(self._lights[i] for i in sorted(self._lights)),
-                                           material=self._material)
+            self._frame_state = DrawState(view=self._transforms[D3DTS_VIEW],
+                                          projection=self._transforms[D3DTS_PROJECTION],
+                                          lights=tuple(self._lights[i] for i in sorted(self._lights)),
+                                          material=self._material)
         return self._frame_state
 
-    def _check_in_view(self, call: str, state: FrameState) -> None:
+    def _check_in_view(self, call: str, state: DrawState) -> None:
         """The enabled lights, moved into view space by View, must still be lights in float32."""
         for slot in state.lights:
             if slot.enabled:
@@ -453,8 +446,9 @@ class Device:
                           lambda key: "D3DTS_WORLD·D3DTS_VIEW")
         self._check_in_view(call, state)
         draw = Draw(primitive=primitive, fvf=fvf, vertices=vertices, indices=indices, world=world,
-                    render_state=self._state, where=f"draw[{len(self._draws)}]")
-        self._draws.append((draw, state))
+                    render_state=self._state, where=f"draw[{len(self._draws)}]", view=state.view,
+                    projection=state.projection, material=state.material, lights=state.lights)
+        self._draws.append(draw)
 
     # --- presenting --------------------------------------------------------------------------------------
 
@@ -471,12 +465,12 @@ class Device:
             self._check_in_view(call, state)
         frame = Frame(target=Target(self.width, self.height, *self._clear), draws=tuple(self._draws), state=state,
                       render_state=self._state, world=self._transforms[D3DTS_WORLD])
-        for i, scene in enumerate(frame.scenes(self._scene_path())):
-            self._renderer.draw_frame(scene, draws=list(scene.items), fbo=self._back, clear=i == 0)
+        scene = frame.scene(self._scene_path())
+        self._renderer.draw_frame(scene, draws=list(scene.items), fbo=self._back)
         make_current(self.ctx)
         data = self._back.read(components=4, alignment=1)
         image = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 4).copy()
-        self._presented, self._draws = frame, []
+        self._presented, self._draws = (frame, scene), []
         if self.window is not None:
             self._show()
         return image
@@ -508,18 +502,12 @@ class Device:
         return Path(self.title or "device")
 
     def scene(self) -> Scene:
-        """The last presented frame as the scene model (ValueError before any Present, or for a frame that
-        changes lights, material, View or Projection between draws: a scene file holds one of each)."""
+        """The last presented frame as the scene model (ValueError before any Present): the state most
+        draws share is the frame's, and each draw carries its own View, Projection, material and lights
+        where they differ (scene-format: "State that changes between draws")."""
         if self._presented is None:
             raise ValueError("scene(): no frame has been presented yet")
-        scenes = self._presented.scenes(self._scene_path())
-        if len(scenes) > 1:
-            first = len(scenes[0].items)
-            states = [s for _, s in self._presented.draws]
-            raise ValueError(f"scene(): the last frame changes {states[first].what_differs(states[0])} at "
-                             f"draw[{first}]; a scene file holds one View, Projection, set of lights and material "
-                             "(Present drew the frame as D3D9 does: save one frame per scene instead)")
-        return scenes[0]
+        return self._presented[1]
 
     def save_scene(self, path) -> Path:
         """Write the last presented frame as a scene file; `python -m app render` draws the same pixels."""

@@ -2,8 +2,8 @@
 
 Every value is written so that the loader reads back the same bits: float32 vertex data and float64
 matrices as the exact float64 values (Python's repr round-trips), D3DCOLORs as integers. States and
-worlds are written once at the top and per draw only where a draw differs, as a scene file's author
-would write them.
+worlds, View, Projection, the material and the lights are written once at the top and per draw only where
+a draw differs, as a scene file's author would write them.
 """
 from __future__ import annotations
 
@@ -36,6 +36,30 @@ def _light(slot) -> dict:
     return table
 
 
+def _material(m) -> dict:
+    return {"diffuse": list(m.diffuse), "ambient": list(m.ambient), "specular": list(m.specular),
+            "emissive": list(m.emissive), "power": m.power}
+
+
+def _draw_lights(lights: tuple, frame: tuple) -> list:
+    """[[draw.light]] tables that turn the frame's slots into the draw's: a LightEnable where only the
+    flag differs, a SetLight where the light does; a slot the draw never had is off for it."""
+    mine, base = {s.index: s for s in lights}, {s.index: s for s in frame}
+    out = []
+    for index in sorted(set(mine) | set(base)):
+        s, b = mine.get(index), base.get(index)
+        if s == b:
+            continue
+        if s is None:
+            if b.enabled:
+                out.append({"index": index, "enabled": False})
+        elif b is not None and s.light == b.light:
+            out.append({"index": index, "enabled": s.enabled})
+        else:
+            out.append(_light(s))
+    return out
+
+
 def _draw(draw, scene: Scene) -> dict:
     v = draw.vertices
     table = {"primitive": draw.primitive, "fvf": draw.fvf.name,
@@ -49,9 +73,18 @@ def _draw(draw, scene: Scene) -> dict:
         table["indices"] = draw.indices.tolist()
     if not np.array_equal(draw.world, scene.world):
         table["world"] = _matrix(draw.world)
+    for key in ("view", "projection"):
+        if getattr(draw, key) is not None:
+            table[key] = _matrix(getattr(draw, key))
     changes = _state_changes(scene.render_state, draw.render_state)
     if changes:
         table["render_state"] = changes
+    if draw.material is not None:
+        table["material"] = _material(draw.material)
+    if draw.lights is not None:
+        lights = _draw_lights(draw.lights, scene.lights)
+        if lights:
+            table["light"] = lights
     return table
 
 
@@ -67,9 +100,7 @@ def scene_tables(scene: Scene) -> dict:
     state = _state_changes(RenderState(), scene.render_state)
     if state:
         tables["render_state"] = state
-    m = scene.material
-    tables["material"] = {"diffuse": list(m.diffuse), "ambient": list(m.ambient), "specular": list(m.specular),
-                          "emissive": list(m.emissive), "power": m.power}
+    tables["material"] = _material(scene.material)
     if scene.lights:
         tables["light"] = [_light(s) for s in scene.lights]
     if scene.items:

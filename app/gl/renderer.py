@@ -26,7 +26,7 @@ import numpy as np
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
 from .contexts import gl_proc_address, make_current
-from .variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, draw_variant, slot_order
+from .variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, draw_variant, state_lights
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}
@@ -204,15 +204,15 @@ def lights_block(lights: list) -> bytes:
     return out.tobytes()
 
 
-def draw_block(scene: Scene, draw: Draw, world_view: np.ndarray, size) -> bytes:
-    """The Draw block of `draw`: transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the
+def draw_block(state, draw: Draw, world_view: np.ndarray, size) -> bytes:
+    """The Draw block of `draw` under `state` (Scene.state_at: its View, Projection, material): transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the
     shader would compute it, for draws where both come from the material) and, for the uber variant, the
     states the specialised ones bake in."""
     w = np.zeros(DRAW_WORDS, dtype=np.float64)
     f = DRAW_FIELD
-    m, st, fvf = scene.material, draw.render_state, draw.fvf
+    m, st, fvf = state.material, draw.render_state, draw.fvf
     w[f["world_view"]: f["world_view"] + 16] = _mat4(world_view)
-    w[f["projection"]: f["projection"] + 16] = _mat4(scene.projection)
+    w[f["projection"]: f["projection"] + 16] = _mat4(state.projection)
     nm = d3d.normal_matrix(world_view)
     for c in range(3):                                   # std140 mat3: three vec4-aligned columns
         w[f["normal_matrix"] + 4 * c: f["normal_matrix"] + 4 * c + 3] = nm[:, c]
@@ -340,11 +340,8 @@ class Renderer:
         return self.variant_key(scene, draw).label
 
     def variant_key(self, scene: Scene, draw: Draw, uber: bool = False) -> VariantKey:
-        return draw_variant(self._scene_lights(scene), draw, draw.world @ scene.view, scene.material, uber)[0]
-
-    @staticmethod
-    def _scene_lights(scene: Scene) -> list:
-        return slot_order(d3d.view_lights(scene.lights, scene.view))
+        state = scene.state_at(draw)
+        return draw_variant(state_lights(state), draw, draw.world @ state.view, state.material, uber)[0]
 
     # --- uniform blocks ---------------------------------------------------------------------------
 
@@ -464,19 +461,23 @@ class Renderer:
     def plan_frame(self, scene: Scene, upload: str, uber: bool, draws, fbo, size) -> Plan:
         """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
         frame = self._scene_draws(scene) if draws is None else draws
-        lights = self._scene_lights(scene)
+        in_view = {}                       # the enabled lights in view space, once per (lights, View)
         # A fixed-point colour buffer (ours, RGBA8) saturates what is written to it, as the GL spec says.
         clamps = fbo is None or all(a.dtype == "f1" for a in fbo.color_attachments)
         steps, shared = [], {}
         for i, draw in enumerate(frame):
-            world_view = draw.world @ scene.view
-            key, mine = draw_variant(lights, draw, world_view, scene.material, uber)
+            state = scene.state_at(draw)
+            lights = in_view.get((id(state.lights), id(state.view)))
+            if lights is None:
+                lights = in_view[id(state.lights), id(state.view)] = state_lights(state)
+            world_view = draw.world @ state.view
+            key, mine = draw_variant(lights, draw, world_view, state.material, uber)
             prog = self.program(key, target_clamps=clamps)
             buffers = self._static_buffers(draw) if upload == "static" else self._stream(i, draw)
             # Draws whose block bytes are the same (the terrain's blocks) share the buffer: no rebinding.
             blocks = tuple((binding, shared.setdefault((binding, data), (kind, i)), data) for binding, kind, data in
                            ((LIGHTS_BINDING, "lights", lights_block(mine)),
-                            (DRAW_BINDING, "draw", draw_block(scene, draw, world_view, size))))
+                            (DRAW_BINDING, "draw", draw_block(state, draw, world_view, size))))
             steps.append(Step(draw, self._vertex_array(prog, draw, buffers), PRIMITIVE_MODES[draw.primitive],
                               draw.index_count, raster_state(draw.render_state, key.shade), blocks,
                               None if upload == "static" else buffers, key))
@@ -563,13 +564,14 @@ class Renderer:
 
     def _process_vertices(self, scene, draw, uber):
         size = (scene.target.width, scene.target.height)
-        world_view = draw.world @ scene.view
-        key, mine = draw_variant(self._scene_lights(scene), draw, world_view, scene.material, uber)
+        state = scene.state_at(draw)
+        world_view = draw.world @ state.view
+        key, mine = draw_variant(state_lights(state), draw, world_view, state.material, uber)
         if key.shade != "gouraud":
             key = dataclasses.replace(key, shade="gouraud")
         prog = self.program(key, feedback=True)
         self._bind_blocks(((LIGHTS_BINDING, ("process", "lights"), lights_block(mine)),
-                           (DRAW_BINDING, ("process", "draw"), draw_block(scene, draw, world_view, size))))
+                           (DRAW_BINDING, ("process", "draw"), draw_block(state, draw, world_view, size))))
         vbo = self.ctx.buffer(draw.vertices.tobytes())
         out = self.ctx.buffer(reserve=draw.vertex_count * 48)
         vao = self._vertex_array(prog, draw, (vbo, None))

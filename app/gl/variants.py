@@ -302,10 +302,19 @@ def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = Fa
     return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
 
 
+def state_lights(state) -> list:
+    """The lights enabled under `state` (a DrawState) in view space by its View, in slot order."""
+    return slot_order(d3d.view_lights(state.lights, state.view))
+
+
 def scene_variants(scene, draws, uber: bool = False) -> list:
-    """[(VariantKey, lights)] of each draw of the frame, as the renderer draws them."""
-    lights = slot_order(d3d.view_lights(scene.lights, scene.view))
-    return [draw_variant(lights, d, d.world @ scene.view, scene.material, uber) for d in draws]
+    """[(VariantKey, lights)] of each draw of the frame, as the renderer draws them (each under the
+    View, material and lights in force at it)."""
+    out = []
+    for d in draws:
+        st = scene.state_at(d)
+        out.append(draw_variant(state_lights(st), d, d.world @ st.view, st.material, uber))
+    return out
 
 
 # --- per-pixel values as flat varyings ---------------------------------------------------------------

@@ -211,13 +211,13 @@ def vertex_inputs(draw) -> tuple:
 def vertex_colors(scene, draw, lights: Optional[list] = None) -> tuple:
     """(colour0, colour1), each (N, 4) float64, for every vertex of `draw` as D3D9's vertex pipeline
     computes them (the values the GL renderer's transform feedback should reproduce)."""
-    state = draw.render_state
+    state, at = draw.render_state, scene.state_at(draw)     # View, material, lights in force at the draw
     if lights is None:
-        lights = view_lights(scene.lights, scene.view)
+        lights = view_lights(at.lights, at.view)
     pos, nrm, c1, c2 = vertex_inputs(draw)
     if draw.fvf.rhw:      # D3DFVF_XYZRHW: never lit, whatever LIGHTING says
         state = replace(state, lighting=False)
         P, N = np.zeros((len(pos), 3)), np.zeros((len(pos), 3))
     else:
-        P, N = view_space(pos, nrm, draw.world, scene.view, state.normalizenormals)
-    return shade(P, N, c1, c2, draw.fvf, state, scene.material, lights)
+        P, N = view_space(pos, nrm, draw.world, at.view, state.normalizenormals)
+    return shade(P, N, c1, c2, draw.fvf, state, at.material, lights)

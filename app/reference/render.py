@@ -85,14 +85,15 @@ def prepare(scene, draw, lights) -> Optional[_Prepared]:
         layout = ("color",)
     else:
         pos, nrm, col1, col2 = vertex_inputs(draw)
-        P, N = view_space(pos, nrm, draw.world, scene.view, normalizenormals=False)
+        P, N = view_space(pos, nrm, draw.world, scene.state_at(draw).view, normalizenormals=False)
         layout = ("P", "N") + (("color1",) if col1 is not None else ()) + (("color2",) if col2 is not None else ())
         attrs = np.concatenate([P, N] + [c for c in (col1, col2) if c is not None], axis=1)
     pos = draw.vertices["position"].astype(np.float64)
     if draw.fvf.rhw:
         clip = raster.pretransformed_clip(pos, W, H)
     else:
-        clip = raster.clip_space(pos, draw.world, scene.view, scene.projection)
+        at = scene.state_at(draw)
+        clip = raster.clip_space(pos, draw.world, at.view, at.projection)
     verts = np.concatenate([clip, attrs], axis=1)[tris]                     # (T, 3, 4 + M)
     clipped, source, edges = raster.clip_triangles(verts, W, H)
     flat_all = attrs[tris[:, 0]] if state.shademode == "flat" else None   # the first vertex, always
@@ -100,9 +101,12 @@ def prepare(scene, draw, lights) -> Optional[_Prepared]:
                      layout=layout, source=source, triangles=verts, flat_all=flat_all)
 
 
-def _batch_key(draw):
+def _batch_key(scene, draw):
+    """Draws shaded together share it: the render states, and per pixel also the FVF and the material
+    and lights in force (per vertex, each draw's colours are lit before batching)."""
     st = draw.render_state
-    return (st, draw.fvf if st.shademode == "perpixel" or draw.fvf.rhw else None)
+    perpixel = st.shademode == "perpixel" and not draw.fvf.rhw
+    return (st, draw.fvf if perpixel or draw.fvf.rhw else None, scene.state_at(draw) if perpixel else None)
 
 
 def draw_batch(scene, draws: list, parts: list, color, depth, covered, lights) -> None:
@@ -177,7 +181,8 @@ def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
     if "color" in v:
         return to_unorm8(v["color"], overwrite=True)
     N = safe_normalize(v["N"]) if state.normalizenormals else v["N"]
-    c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.material, lights)
+    c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.state_at(draw).material,
+                   lights)
     return to_unorm8(output_color(c0, c1, state.specularenable), overwrite=True)
 
 
@@ -209,13 +214,19 @@ def render(scene, draws=None) -> tuple:
     color.view(np.uint32).fill(clear.astype(np.uint8).view(np.uint32)[0])   # a word per pixel
     depth = np.full(H * W, raster.clear_depth(scene.target.clear_z), np.int64)
     covered = np.zeros(H * W, bool)
-    lights = view_lights(scene.lights, scene.view)
-    batch, parts = [], []
+    in_view = {}                     # the enabled lights in view space, once per (lights, View)
+    batch, parts, lights = [], [], None
     for draw in (frame_draws(scene) if draws is None else draws):
-        if batch and _batch_key(draw) != _batch_key(batch[0]):
+        if batch and _batch_key(scene, draw) != _batch_key(scene, batch[0]):
             draw_batch(scene, batch, parts, color, depth, covered, lights)
             batch, parts = [], []
-        p = prepare(scene, draw, lights)
+        at = scene.state_at(draw)
+        mine = in_view.get((id(at.lights), id(at.view)))
+        if mine is None:
+            mine = in_view[id(at.lights), id(at.view)] = view_lights(at.lights, at.view)
+        if not batch:
+            lights = mine            # a per-pixel batch shares them (its key holds the state)
+        p = prepare(scene, draw, mine)
         if p is not None and len(p.verts):
             batch.append(draw)
             parts.append(p)

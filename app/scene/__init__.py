@@ -7,11 +7,11 @@ calls a D3D9 program would make (frame_draws).
 from .blocks import BLOCK_FVF, block_draw, block_indices, block_vertices, gradient_colors
 from .frame import frame_draws
 from .heightfield import HeightField
-from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
+from .model import Block, Camera, Draw, DrawState, HeightFieldSpec, Scene, Target, f32
 from .reader import SceneError
 from .sections import load_scene, parse_scene
 from .terrain import Terrain
 
 __all__ = ["BLOCK_FVF", "block_draw", "block_indices", "block_vertices", "gradient_colors", "frame_draws",
-           "HeightField", "Block", "Camera", "Draw", "HeightFieldSpec", "Scene", "Target", "SceneError",
+           "HeightField", "Block", "Camera", "Draw", "DrawState", "f32", "HeightFieldSpec", "Scene", "Target", "SceneError",
            "load_scene", "parse_scene", "Terrain"]

@@ -70,4 +70,5 @@ def block_draw(block: Block, field: HeightField, anchor) -> Draw:
                            block.diffuse, block.gradient)
     world = d3d.translation(*anchor) @ block.world
     return Draw(primitive="trianglelist", fvf=BLOCK_FVF, vertices=verts, indices=block_indices(block.cells),
-                world=world, render_state=block.render_state, where=block.where)
+                world=world, render_state=block.render_state, where=block.where, view=block.view,
+                projection=block.projection, material=block.material, lights=block.lights)

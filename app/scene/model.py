@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Optional
 
@@ -14,6 +15,20 @@ import numpy as np
 
 from .. import d3d
 from ..d3d import FVF, Material, RenderState
+
+
+def f32(v):
+    """A value as D3D9 holds it: rounded to float32 (returned as float64, or a tuple of them).
+
+    Every D3DLIGHT9 and D3DMATERIAL9 field, every matrix and vertex value is a 32-bit float in D3D9; the
+    front ends round what they are given here, so everything derived on the CPU (cone cosines,
+    view-space lights, folded constants, bounds) starts from the value the GPU gets."""
+    if isinstance(v, np.ndarray):
+        with np.errstate(over="ignore"):
+            return v.astype(np.float32).astype(np.float64)
+    if isinstance(v, (tuple, list)):
+        return tuple(float(np.float32(x)) for x in v)
+    return float(np.float32(v))
 
 
 @dataclass(frozen=True)
@@ -35,10 +50,32 @@ class Camera:
     far: float = 1000.0
 
     def view(self) -> np.ndarray:
-        return d3d.look_at_lh(self.eye, self.at, self.up)
+        return f32(d3d.look_at_lh(self.eye, self.at, self.up))
 
     def projection(self, width: int, height: int) -> np.ndarray:
-        return d3d.perspective_fov_lh(math.radians(self.fov_y), width / height, self.near, self.far)
+        return f32(d3d.perspective_fov_lh(math.radians(self.fov_y), width / height, self.near, self.far))
+
+
+@dataclass(frozen=True, eq=False)
+class DrawState:
+    """What is in force at one draw besides World and the render states: View, Projection, the material
+    and every light slot (LightSlots in index order). Scene.state_at is its one home."""
+    view: np.ndarray
+    projection: np.ndarray
+    material: Material
+    lights: tuple
+
+    @property
+    def enabled_lights(self) -> list:
+        return [s for s in self.lights if s.enabled]
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, DrawState) and (self is other or (
+            self.material == other.material and self.lights == other.lights
+            and np.array_equal(self.view, other.view) and np.array_equal(self.projection, other.projection)))
+
+    def __hash__(self) -> int:
+        return hash((self.material, self.lights, self.view.tobytes(), self.projection.tobytes()))
 
 
 @dataclass(frozen=True)
@@ -51,6 +88,11 @@ class Draw:
     world: np.ndarray               # float64 4x4 in force for this draw
     render_state: RenderState
     where: str = "draw"             # table name for messages (e.g. "draw[2]", "block[0]")
+    # State that holds just for this draw; None: the frame's (Scene.state_at resolves it).
+    view: Optional[np.ndarray] = None
+    projection: Optional[np.ndarray] = None
+    material: Optional[Material] = None
+    lights: Optional[tuple] = None  # every LightSlot in force at the draw, index order
 
     @property
     def vertex_count(self) -> int:
@@ -116,6 +158,10 @@ class Block:
     render_state: RenderState
     world: np.ndarray
     where: str = "block"
+    view: Optional[np.ndarray] = None          # as Draw's: None is the frame's
+    projection: Optional[np.ndarray] = None
+    material: Optional[Material] = None
+    lights: Optional[tuple] = None
 
 
 @dataclass(frozen=True)
@@ -135,6 +181,25 @@ class Scene:
     @property
     def enabled_lights(self) -> list:
         return [s for s in self.lights if s.enabled]
+
+    @cached_property
+    def frame_state(self) -> DrawState:
+        """The frame's own View, Projection, material and lights: a draw's unless it says otherwise."""
+        return DrawState(self.view, self.projection, self.material, self.lights)
+
+    def state_at(self, draw) -> DrawState:
+        """The View, Projection, material and lights in force at `draw` (a Draw or a Block of this
+        frame): the draw's own where it has them, the frame's elsewhere. Every consumer asks here."""
+        if draw.view is None and draw.projection is None and draw.material is None and draw.lights is None:
+            return self.frame_state
+        pick = lambda mine, frame: frame if mine is None else mine
+        return DrawState(pick(draw.view, self.view), pick(draw.projection, self.projection),
+                         pick(draw.material, self.material), pick(draw.lights, self.lights))
+
+    @property
+    def per_draw(self) -> bool:
+        """Whether some draw of the frame has a View, Projection, material or lights of its own."""
+        return any(self.state_at(it) != self.frame_state for it in self.items)
 
     def with_size(self, width: int, height: int) -> "Scene":
         """The same frame at another back-buffer size (a camera's aspect follows the size)."""

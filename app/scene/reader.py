@@ -179,7 +179,7 @@ class Reader:
         if not (isinstance(v, list) and len(v) == 4 and all(isinstance(r, list) and len(r) == 4 for r in v)):
             raise self.err(table, key, "must be 4 rows of 4 numbers (D3DMATRIX order, translation in row 4)")
         rows = [self.vector({f"{key}[{i}]": row}, f"{key}[{i}]", table, 4) for i, row in enumerate(v)]
-        return np.array(rows, dtype=np.float64)
+        return np.array(rows, dtype=np.float32).astype(np.float64)   # a D3DMATRIX is 16 float32s
 
     def array(self, t, key, table, n_per, required=False):
         """An array of n_per-vectors as float64 (N, n_per)."""

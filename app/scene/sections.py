@@ -17,16 +17,42 @@ import numpy as np
 
 from .. import d3d
 from ..d3d import FVF, Light, LightSlot, Material, RenderState
-from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
+from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target, f32
 from ..files import shown
 from .heightfield import read_heightmap
 from .reader import Reader, SceneError, fits_f32, read_toml, tname
 
 
-_TOP_KEYS = {"target", "transform", "camera", "render_state", "material", "light", "draw",
-             "heightfield", "block"}
 _LIGHT_FIELDS = ("type", "diffuse", "specular", "ambient", "position", "direction", "range", "falloff",
                  "attenuation0", "attenuation1", "attenuation2", "theta", "phi")
+_MATERIAL_KEYS = frozenset({"diffuse", "ambient", "specular", "emissive", "power"})
+_RENDER_STATE_KEYS = frozenset(RenderState.__dataclass_fields__)
+_PER_DRAW_KEYS = frozenset({"world", "view", "projection", "render_state", "material", "light"})
+# Every table's allowed keys, in one place: the parsers check against it, and the docs generate a schema
+# from it. "draw.light" is a [[draw.light]] entry; heightfield.<kind> are the keys of each kind.
+TABLE_KEYS = {
+    "": frozenset({"target", "transform", "camera", "render_state", "material", "light", "draw",
+                   "heightfield", "block"}),
+    "target": frozenset({"width", "height", "clear", "clear_z"}),
+    "transform": frozenset({"world", "view", "projection"}),
+    "camera": frozenset({"eye", "at", "up", "fov_y", "near", "far"}),
+    "render_state": _RENDER_STATE_KEYS,
+    "material": _MATERIAL_KEYS,
+    "light": frozenset({"index", "enabled", *_LIGHT_FIELDS}),
+    "draw": frozenset({"primitive", "fvf", "positions", "normals", "diffuse", "specular", "indices",
+                       *_PER_DRAW_KEYS}),
+    "draw.render_state": _RENDER_STATE_KEYS,
+    "draw.material": _MATERIAL_KEYS,
+    "draw.light": frozenset({"index", "enabled", *_LIGHT_FIELDS}),
+    "block": frozenset({"cells", "cell_width", "origin", "diffuse", "gradient", *_PER_DRAW_KEYS}),
+    "block.render_state": _RENDER_STATE_KEYS,
+    "block.material": _MATERIAL_KEYS,
+    "block.light": frozenset({"index", "enabled", *_LIGHT_FIELDS}),
+    "heightfield.flat": frozenset({"kind", "height"}),
+    "heightfield.waves": frozenset({"kind", "height", "amplitude", "wavelength", "phase"}),
+    "heightfield.heightmap": frozenset({"kind", "height", "image", "spacing", "scale", "origin"}),
+}
+PI_F32 = f32(math.pi)              # D3DX_PI as D3D9 holds it: a spot's Phi may be up to this
 _ORDER_RE = re.compile(r"""^\s*\[\[\s*(["']?)(draw|block)\1\s*\]\]""", re.MULTILINE)
 
 
@@ -43,11 +69,11 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
     r = Reader(path)
     if not isinstance(data, dict):
         raise SceneError(path, "", None, "a scene must be a TOML table")
-    r.no_unknown(data, _TOP_KEYS, "")
+    r.no_unknown(data, TABLE_KEYS[""], "")
 
     target = parse_target(r, r.table(data, "target", ""))
     transform = r.table(data, "transform", "")
-    r.no_unknown(transform, {"world", "view", "projection"}, "transform")
+    r.no_unknown(transform, TABLE_KEYS["transform"], "transform")
     world = r.matrix(transform, "world", "transform")
     cam_t = data.get("camera")
     camera = None
@@ -77,24 +103,26 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
 
     draw_tables = r.array_of_tables(data, "draw", "")
     block_tables = r.array_of_tables(data, "block", "")
-    draws = [_draw(r, t, i, world, state) for i, t in enumerate(draw_tables)]
-    blocks = [_block(r, t, i, world, state) for i, t in enumerate(block_tables)]
+    frame = dict(world=world, view=view, state=state, lights=tuple(lights))
+    draws = [_draw(r, t, i, frame) for i, t in enumerate(draw_tables)]
+    blocks = [_block(r, t, i, frame) for i, t in enumerate(block_tables)]
     if blocks and heightfield is None:
         raise SceneError(path, "heightfield", None, "required when the scene has [[block]] tables")
     # What the GPU gets is float32: World·View (and, with normals, its inverse-transpose) must fit.
     view_key = ("camera", "eye") if camera is not None else ("transform", "view")
     for items_, tables in ((draws, draw_tables), (blocks, block_tables)):
         for item, t in zip(items_, tables):
-            blame = (item.where, "world") if "world" in t else (
+            blame = (item.where, "world") if "world" in t else (item.where, "view") if "view" in t else (
                 ("transform", "world") if "world" in transform else view_key)
+            item_view = view if item.view is None else item.view
             if isinstance(item, Block):
                 _check_block_extent(r, item, t, heightfield)
-                wv = d3d.translation(*blocks[0].origin) @ item.world @ view   # as geometry.block_draw
+                wv = d3d.translation(*blocks[0].origin) @ item.world @ item_view   # as blocks.block_draw
                 has_normal = True
             elif item.fvf.rhw:
                 continue                       # pre-transformed: World and View never touch it
             else:
-                wv = item.world @ view
+                wv = item.world @ item_view
                 has_normal = item.fvf.normal
             check_world_view(r, wv, has_normal, *blame)
 
@@ -113,7 +141,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
 
 
 def parse_target(r: Reader, t: dict) -> Target:
-    r.no_unknown(t, {"width", "height", "clear", "clear_z"}, "target")
+    r.no_unknown(t, TABLE_KEYS["target"], "target")
     return Target(width=r.integer(t, "width", "target", 640, lo=1, hi=16384),
                   height=r.integer(t, "height", "target", 480, lo=1, hi=16384),
                   clear=r.color(t, "clear", "target", 0xFF000000),
@@ -122,7 +150,7 @@ def parse_target(r: Reader, t: dict) -> Target:
 
 def _camera(r: Reader, t: dict) -> Camera:
     tb = "camera"
-    r.no_unknown(t, {"eye", "at", "up", "fov_y", "near", "far"}, tb)
+    r.no_unknown(t, TABLE_KEYS["camera"], tb)
     eye = r.vector(t, "eye", tb, 3, required=True)
     at = r.vector(t, "at", tb, 3, required=True)
     up = r.vector(t, "up", tb, 3, (0.0, 1.0, 0.0))
@@ -142,8 +170,7 @@ def _camera(r: Reader, t: dict) -> Camera:
 
 
 def parse_render_state(r: Reader, t: dict, base: RenderState, tb: str) -> RenderState:
-    allowed = set(RenderState.__dataclass_fields__)
-    r.no_unknown(t, allowed, tb)
+    r.no_unknown(t, TABLE_KEYS["render_state"], tb)
     changes = {}
     for k in t:
         if k in d3d.RENDER_STATE_BOOLS:
@@ -155,41 +182,82 @@ def parse_render_state(r: Reader, t: dict, base: RenderState, tb: str) -> Render
     return base.updated(**changes)
 
 
-def parse_material(r: Reader, t: dict) -> Material:
-    r.no_unknown(t, {"diffuse", "ambient", "specular", "emissive", "power"}, "material")
+def parse_material(r: Reader, t: dict, tb: str = "material") -> Material:
+    """A D3DMATERIAL9, every field rounded to float32 as D3D9 holds it; fields left out are zero."""
+    r.no_unknown(t, TABLE_KEYS["material"], tb)
     z = (0.0, 0.0, 0.0, 0.0)
-    return Material(diffuse=r.vector(t, "diffuse", "material", 4, z),
-                    ambient=r.vector(t, "ambient", "material", 4, z),
-                    specular=r.vector(t, "specular", "material", 4, z),
-                    emissive=r.vector(t, "emissive", "material", 4, z),
-                    power=r.number(t, "power", "material", 0.0))
+    return Material(diffuse=f32(r.vector(t, "diffuse", tb, 4, z)), ambient=f32(r.vector(t, "ambient", tb, 4, z)),
+                    specular=f32(r.vector(t, "specular", tb, 4, z)),
+                    emissive=f32(r.vector(t, "emissive", tb, 4, z)), power=f32(r.number(t, "power", tb, 0.0)))
+
+
+def _light_entry(r: Reader, t: dict, tb: str, default_index: Optional[int], base: dict) -> LightSlot:
+    """One [[light]] or [[draw.light]] table as the slot it leaves: SetLight + LightEnable, or (only
+    index and enabled) LightEnable on the slot in `base` (D3D9's default light where there is none)."""
+    kind = "draw.light" if "." in tb else "light"
+    r.no_unknown(t, TABLE_KEYS[kind], tb)
+    if default_index is None and "index" not in t:
+        raise r.err(tb, "index", "required: the light slot this draw changes")
+    index = r.integer(t, "index", tb, default_index, lo=0, hi=0xFFFFFFFF)
+    given = [k for k in _LIGHT_FIELDS if k in t]
+    if not given and default_index is None:          # a draw's LightEnable(index, enabled)
+        if "enabled" not in t:
+            raise r.err(tb, "enabled", "required without light fields (LightEnable(index, enabled) for "
+                                       "this draw); or give type and fields for a SetLight")
+        old = base.get(index)
+        return LightSlot(index=index, enabled=r.boolean(t, "enabled", tb, True),
+                         light=old.light if old is not None else d3d.DEFAULT_LIGHT)
+    enabled = r.boolean(t, "enabled", tb, True)
+    if not given:
+        light = d3d.DEFAULT_LIGHT
+    elif "type" not in t:
+        raise r.err(tb, "type", f"required when light fields are given ({', '.join(given)}); "
+                                "omit every field for D3D9's default light")
+    else:
+        light = parse_light(r, t, tb)
+    return LightSlot(index=index, enabled=enabled, light=light)
+
+
+def _light_slots(r: Reader, tables: list, tb: str, base: dict, view: np.ndarray) -> tuple:
+    """The slots in force after `tables` change `base` ({index: LightSlot}), in index order: each enabled
+    light must still be a light in view space, and at most 8 may be on."""
+    slots, seen = dict(base), set()
+    for i, t in enumerate(tables):
+        etb = f"{tb}[{i}]"
+        slot = _light_entry(r, t, etb, i if tb == "light" else None, base)
+        if slot.index in seen:
+            raise r.err(etb, "index", f"light index {slot.index} is given twice")
+        seen.add(slot.index)
+        if slot.enabled:
+            check_light_in_view(r, slot.light, view, etb)
+        slots[slot.index] = slot
+    on = [s for s in slots.values() if s.enabled]
+    if len(on) > d3d.MAX_ACTIVE_LIGHTS:
+        raise r.err(f"{tb}[{max(len(tables) - 1, 0)}]", "enabled",
+                    f"{len(on)} lights enabled; D3D9 hardware allows at most {d3d.MAX_ACTIVE_LIGHTS}")
+    return tuple(sorted(slots.values(), key=lambda s: s.index))
 
 
 def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
-    slots = {}
-    for i, t in enumerate(tables):
-        tb = f"light[{i}]"
-        r.no_unknown(t, {"index", *_LIGHT_FIELDS, "enabled"}, tb)
-        index = r.integer(t, "index", tb, i, lo=0, hi=0xFFFFFFFF)
-        if index in slots:
-            raise r.err(tb, "index", f"light index {index} is given twice")
-        enabled = r.boolean(t, "enabled", tb, True)
-        given = [k for k in _LIGHT_FIELDS if k in t]
-        if not given:
-            light = d3d.DEFAULT_LIGHT
-        elif "type" not in t:
-            raise r.err(tb, "type", f"required when light fields are given ({', '.join(given)}); "
-                                    "omit every field for D3D9's default light")
-        else:
-            light = parse_light(r, t, tb)
-        if enabled:
-            check_light_in_view(r, light, view, tb)
-        slots[index] = LightSlot(index=index, enabled=enabled, light=light)
-    enabled = [s for s in slots.values() if s.enabled]
-    if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:
-        raise r.err(f"light[{len(tables) - 1}]", "enabled",
-                    f"{len(enabled)} lights enabled; D3D9 hardware allows at most {d3d.MAX_ACTIVE_LIGHTS}")
-    return sorted(slots.values(), key=lambda s: s.index)
+    return list(_light_slots(r, tables, "light", {}, view))
+
+
+def _draw_lights(r: Reader, t: dict, tb: str, frame_lights: tuple, frame_view, view) -> Optional[tuple]:
+    """The whole light tuple in force at a draw with [[draw.light]] tables or a View of its own (None:
+    the frame's). The frame's enabled lights are checked again in the draw's View."""
+    tables = r.array_of_tables(t, "light", tb)
+    if view is not frame_view:
+        base = {s.index: s for s in frame_lights}
+        for s in frame_lights:
+            changed = any(isinstance(e, dict) and e.get("index") == s.index for e in tables)
+            if s.enabled and not changed:
+                try:
+                    check_light_in_view(r, s.light, view, tb)
+                except SceneError as e:
+                    raise r.err(tb, "view", f"light {s.index}: {e.key} {e.message}") from None
+    if not tables:
+        return None
+    return _light_slots(r, tables, f"{tb}.light", {s.index: s for s in frame_lights}, view)
 
 
 def check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> None:
@@ -208,17 +276,15 @@ def parse_light(r: Reader, t: dict, tb: str) -> Light:
     Fields left out are zero, as in a ZeroMemory'd D3DLIGHT9.
     """
     kind = r.choice(t, "type", tb, d3d.D3DLIGHTTYPES, None)
-    z4 = (0.0, 0.0, 0.0, 0.0)
-    num = lambda k, **kw: r.number(t, k, tb, 0.0, **kw)
-    light = Light(type=kind,
-                  diffuse=r.vector(t, "diffuse", tb, 4, z4), specular=r.vector(t, "specular", tb, 4, z4),
-                  ambient=r.vector(t, "ambient", tb, 4, z4),
-                  position=r.vector(t, "position", tb, 3, (0.0, 0.0, 0.0)),
-                  direction=r.vector(t, "direction", tb, 3, (0.0, 0.0, 0.0)),
+    num = lambda k, **kw: f32(r.number(t, k, tb, 0.0, **kw))
+    vec = lambda k, n: f32(r.vector(t, k, tb, n, (0.0,) * n))
+    # Every field as D3D9 holds it (float32): float32(pi) is a little above pi, and is a valid Phi.
+    light = Light(type=kind, diffuse=vec("diffuse", 4), specular=vec("specular", 4), ambient=vec("ambient", 4),
+                  position=vec("position", 3), direction=vec("direction", 3),
                   range=num("range", lo=0.0, hi=d3d.MAX_RANGE), falloff=num("falloff"),
                   attenuation0=num("attenuation0", lo=0.0), attenuation1=num("attenuation1", lo=0.0),
                   attenuation2=num("attenuation2", lo=0.0),
-                  theta=num("theta", lo=0.0), phi=num("phi", lo=0.0, hi=math.pi))
+                  theta=num("theta", lo=0.0), phi=num("phi", lo=0.0, hi=PI_F32))
     if kind in ("directional", "spot") and not np.linalg.norm(light.direction) > 0:
         raise r.err(tb, "direction", f"a {kind} light needs a non-zero direction")
     if kind in ("point", "spot"):
@@ -251,16 +317,23 @@ def _check_block_extent(r: Reader, b: Block, t: dict, hf: HeightFieldSpec) -> No
                                        "overflows 32-bit floats")
 
 
-def _draw_state(r: Reader, t: dict, tb: str, world, state):
-    w = r.matrix(t, "world", tb) if "world" in t else world
-    st = parse_render_state(r, r.table(t, "render_state", tb), state, f"{tb}.render_state")
-    return w, st
+def _draw_state(r: Reader, t: dict, tb: str, frame: dict) -> dict:
+    """World, render states and the state that holds just for this draw or block ([draw.material],
+    [[draw.light]], view, projection), as Draw/Block fields; None where the frame's holds."""
+    view = r.matrix(t, "view", tb) if "view" in t else frame["view"]
+    material = parse_material(r, r.table(t, "material", tb), f"{tb}.material") if "material" in t else None
+    return dict(world=r.matrix(t, "world", tb) if "world" in t else frame["world"],
+                render_state=parse_render_state(r, r.table(t, "render_state", tb), frame["state"],
+                                                f"{tb}.render_state"),
+                view=view if "view" in t else None,
+                projection=r.matrix(t, "projection", tb) if "projection" in t else None,
+                material=material,
+                lights=_draw_lights(r, t, tb, frame["lights"], frame["view"], view))
 
 
-def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
+def _draw(r: Reader, t: dict, i: int, frame: dict) -> Draw:
     tb = f"draw[{i}]"
-    r.no_unknown(t, {"primitive", "fvf", "positions", "normals", "diffuse", "specular", "indices", "world",
-                     "render_state"}, tb)
+    r.no_unknown(t, TABLE_KEYS["draw"], tb)
     primitive = r.choice(t, "primitive", tb, d3d.PRIMITIVES, "trianglelist")
     fvf_text = t.get("fvf", "xyz")
     if not isinstance(fvf_text, str):
@@ -316,9 +389,8 @@ def _draw(r: Reader, t: dict, i: int, world, state) -> Draw:
         raise r.err(tb, what, f"a trianglelist needs a multiple of 3 {'indices' if indices is not None else 'vertices'}, got {count}")
     if count < 3:
         raise r.err(tb, what, f"a {primitive} needs at least 3 vertices, got {count}")
-    w, st = _draw_state(r, t, tb, world, state)
-    return Draw(primitive=primitive, fvf=fvf, vertices=verts, indices=indices, world=w, render_state=st,
-                where=tb)
+    return Draw(primitive=primitive, fvf=fvf, vertices=verts, indices=indices, where=tb,
+                **_draw_state(r, t, tb, frame))
 
 
 def check_rhw(r: Reader, rhw: np.ndarray, tb: str) -> None:
@@ -330,9 +402,9 @@ def check_rhw(r: Reader, rhw: np.ndarray, tb: str) -> None:
                                               f"(>= {1.0 / d3d.FLT_MAX:.3g}), got {rhw[i]:g}")
 
 
-def _block(r: Reader, t: dict, i: int, world, state) -> Block:
+def _block(r: Reader, t: dict, i: int, frame: dict) -> Block:
     tb = f"block[{i}]"
-    r.no_unknown(t, {"cells", "cell_width", "origin", "diffuse", "gradient", "world", "render_state"}, tb)
+    r.no_unknown(t, TABLE_KEYS["block"], tb)
     max_cells = int(math.isqrt(d3d.MAX_INDEX16_VERTICES)) - 1
     cells = r.integer(t, "cells", tb, None, lo=1, hi=None)
     if cells is None:
@@ -353,18 +425,14 @@ def _block(r: Reader, t: dict, i: int, world, state) -> Block:
         gradient = (r.color({"gradient[0]": g[0]}, "gradient[0]", tb), r.color({"gradient[1]": g[1]}, "gradient[1]", tb))
     if diffuse is None and gradient is None:
         diffuse = 0xFFFFFFFF
-    w, st = _draw_state(r, t, tb, world, state)
-    return Block(cells=cells, cell_width=cw, origin=origin, diffuse=diffuse, gradient=gradient,
-                 render_state=st, world=w, where=tb)
+    return Block(cells=cells, cell_width=cw, origin=origin, diffuse=diffuse, gradient=gradient, where=tb,
+                 **_draw_state(r, t, tb, frame))
 
 
 def _heightfield(r: Reader, t: dict) -> HeightFieldSpec:
     tb = "heightfield"
     kind = r.choice(t, "kind", tb, ("flat", "waves", "heightmap"), "flat")
-    keys = {"flat": {"kind", "height"},
-            "waves": {"kind", "height", "amplitude", "wavelength", "phase"},
-            "heightmap": {"kind", "height", "image", "spacing", "scale", "origin"}}[kind]
-    r.no_unknown(t, keys, tb)
+    r.no_unknown(t, TABLE_KEYS[f"heightfield.{kind}"], tb)
     spec = HeightFieldSpec(kind=kind, height=r.number(t, "height", tb, 0.0))
     if kind == "waves":
         wl = r.vector(t, "wavelength", tb, 2, (512.0, 384.0))

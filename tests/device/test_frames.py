@@ -47,6 +47,14 @@ def dev():
         yield device
 
 
+def saved_renders_the_same(dev, image, tmp_path, renderer):
+    """save_scene() of the frame just presented, loaded and rendered: the pixels Present() returned
+    (a frame whose state changes between draws writes per-draw tables; it used to be refused)."""
+    path = dev.save_scene(tmp_path / "frame.toml")
+    np.testing.assert_array_equal(renderer.render(load_scene(path)), image)
+    return load_scene(path)
+
+
 def left_right(img):
     """The colours at the middle row of the left and right halves."""
     return tuple(img[8, 3]), tuple(img[8, 12])
@@ -237,7 +245,7 @@ def emissive(r, g, b):
     return D3DMATERIAL9(Diffuse=(0.0, 0.0, 0.0, 1.0), Emissive=(r, g, b, 1.0))
 
 
-def test_material_changing_between_draws_keeps_depth(dev):
+def test_material_changing_between_draws_keeps_depth(dev, tmp_path, renderer):
     """A near red quad on the left, then another material and a far blue quad everywhere: the red one
     stays (the second scene drawn into the same back buffer keeps its depth), the right turns blue."""
     dev.SetFVF(d3d9.D3DFVF_XYZ)
@@ -247,12 +255,14 @@ def test_material_changing_between_draws_keeps_depth(dev):
     dev.SetMaterial(emissive(0.0, 0.0, 1.0))
     draw(dev, quad(d3d9.D3DFVF_XYZ, ALL, z=0.75))
     dev.EndScene()
-    assert left_right(dev.Present()) == ((255, 0, 0, 255), (0, 0, 255, 255))
-    with pytest.raises(ValueError, match=r"the last frame changes the material at draw\[1\]"):
-        dev.scene()
+    image = dev.Present()
+    assert left_right(image) == ((255, 0, 0, 255), (0, 0, 255, 255))
+    loaded = saved_renders_the_same(dev, image, tmp_path, renderer)
+    # the first material is the frame's (tie: the first), the second draw carries its own
+    assert loaded.items[0].material is None and loaded.items[1].material.emissive[:3] == (0.0, 0.0, 1.0)
 
 
-def test_lights_changing_between_draws(dev):
+def test_lights_changing_between_draws(dev, tmp_path, renderer):
     dev.SetMaterial(D3DMATERIAL9(Diffuse=(1.0, 1.0, 1.0, 1.0)))
     dev.SetLight(0, D3DLIGHT9(Type=d3d9.D3DLIGHT_DIRECTIONAL, Diffuse=(0, 1, 0, 1), Direction=(0, 0, 1)))
     dev.SetFVF(XYZ_NORMAL)
@@ -262,12 +272,13 @@ def test_lights_changing_between_draws(dev):
     dev.LightEnable(0, False)
     draw(dev, quad(XYZ_NORMAL, RIGHT))
     dev.EndScene()
-    assert left_right(dev.Present()) == ((0, 255, 0, 255), (0, 0, 0, 255))
-    with pytest.raises(ValueError, match="the lights"):
-        dev.scene()
+    image = dev.Present()
+    assert left_right(image) == ((0, 255, 0, 255), (0, 0, 0, 255))
+    loaded = saved_renders_the_same(dev, image, tmp_path, renderer)
+    assert [s.enabled for s in loaded.state_at(loaded.items[1]).lights] != [s.enabled for s in loaded.lights]
 
 
-def test_view_changing_between_draws(dev):
+def test_view_changing_between_draws(dev, tmp_path, renderer):
     """The same quad drawn under two Views: View moves it, so it shows in both halves."""
     dev.SetRenderState(d3d9.D3DRS_LIGHTING, d3d9.FALSE)
     v = quad(XYZ_DIFFUSE, LEFT, diffuse=0xFF00FF00)
@@ -276,9 +287,10 @@ def test_view_changing_between_draws(dev):
     dev.SetTransform(d3d9.D3DTS_VIEW, d3d9.D3DXMatrixTranslation(1.0, 0.0, 0.0))
     draw(dev, v)
     dev.EndScene()
-    assert left_right(dev.Present()) == ((0, 255, 0, 255), (0, 255, 0, 255))
-    with pytest.raises(ValueError, match="D3DTS_VIEW"):
-        dev.scene()
+    image = dev.Present()
+    assert left_right(image) == ((0, 255, 0, 255), (0, 255, 0, 255))
+    loaded = saved_renders_the_same(dev, image, tmp_path, renderer)
+    assert loaded.items[0].view is None and loaded.items[1].view is not None
 
 
 def test_clear_after_draws_replaces_them(dev):
