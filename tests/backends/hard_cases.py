@@ -132,12 +132,16 @@ def _theta_zero(P):
 
 def _phi_pi(P):
     # two spots at (0, 0, 8) along ±x with Phi = pi; d = |(x, y, 2)|, N·L = 2/d, rho = ±x/d.
-    # red (Theta = Phi = pi): Spot = 1 for x > 0; blue (Theta = 1): x < 0, falloff 1 up to cos(0.5);
-    # x = 0 lies on both cone edges: rho = 0 = cos(pi/2) in float32, Spot = 0.
+    # Phi is a float32 in D3D9: float32(pi) = 3.14159274 > pi, so cos(Phi/2) = -4.371139e-8 < 0.
+    # red (Theta = Phi = float32(pi), a hard edge at cos = -4.4e-8): rho = x/d > -4.4e-8, Spot = 1, for
+    # x >= 0: the column x = 0 (rho = 0 exactly) is INSIDE the cone. blue (Theta = 1): x < 0 with falloff
+    # 1, Spot = (rho - cos(Phi/2)) / (cos(0.5) - cos(Phi/2)); at x = 0 that is 4.4e-8/0.88 = 5e-8: nothing.
     x, y = P[0], P[1]
     d = math.sqrt(x * x + y * y + 4.0)
-    red = 2 / d if x > 0 else 0.0
-    blue = 2 / d * min(1.0, (-x / d) / math.cos(0.5)) if x < 0 else 0.0
+    c_phi = math.cos(float(np.float32(math.pi)) / 2)
+    assert -4.5e-8 < c_phi < -4.3e-8
+    red = 2 / d if x >= 0 else 0.0
+    blue = 2 / d * min(1.0, (-x / d - c_phi) / (math.cos(0.5) - c_phi)) if x <= 0 else 0.0
     return (GA_10 + red, GA_10, GA_10 + blue, 1.0), (0.0,) * 3
 
 

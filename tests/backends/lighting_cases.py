@@ -581,7 +581,74 @@ def perpixel_normal_interpolation():
          pixels=[byte(0.6), 0, 0, 255], mask=inside, channels=(0,))
 
 
-for build in (directional, lights_move_with_view, default_light, point_attenuation, specular_is_attenuated,
+# --- state that changes between draws -----------------------------------------------------------
+
+SUN = {"type": "directional", "diffuse": [1.0, 1.0, 1.0, 1.0], "direction": [0.0, 0.0, 1.0]}
+HALF = {"diffuse": [0.5, 0.5, 0.5, 1.0]}
+LEFT_QUAD = [[-1.0, -1.0, Z], [-1.0, 1.0, Z], [0.0, 1.0, Z], [0.0, -1.0, Z]]
+RIGHT_QUAD = [[0.0, -1.0, Z], [0.0, 1.0, Z], [1.0, 1.0, Z], [1.0, -1.0, Z]]
+
+
+def halves(left: dict, right: dict):
+    """Two quads, the left and the right half of the frame, N facing the eye."""
+    return [draw(q, [FACE] * 4, indices=QUAD_INDICES, **extra) for q, extra in ((LEFT_QUAD, left), (RIGHT_QUAD, right))]
+
+
+def left_right_pixels(left, right):
+    return image(H, W, lambda r, c: [np.where(c < W // 2, left[k], right[k]) for k in range(4)])
+
+
+def per_draw_material():
+    # The sun on N = -z: N·L = 1, colour0 = Ce + Cd·Ld. Left: the frame's material, Cd = 0.5 grey.
+    # Right: its own [draw.material], Cd = (1, 0, 0), Ce = (0, 0, 0.25): (1, 0, 0.25); alpha = Cd.a.
+    mat = {"diffuse": [1.0, 0.0, 0.0, 1.0], "emissive": [0.0, 0.0, 0.25, 0.0]}
+    sc = scene(halves({}, {"material": mat}), [SUN], HALF)
+    case("per-draw-material", sc, expect(0, [[0.5, 0.5, 0.5, 1.0]] * 4), expect(1, [[1.0, 0.0, 0.25, 1.0]] * 4),
+         pixels=left_right_pixels([128, 128, 128, 255], [255, 0, 64, 255]))
+
+
+def per_draw_light_off():
+    # Light 0 is off for the right quad only (LightEnable for that draw): it keeps nothing but the
+    # material's alpha; the left quad is lit as the frame says (0.5 grey).
+    sc = scene(halves({}, {"light": [{"index": 0, "enabled": False}]}), [SUN], HALF)
+    case("per-draw-light-off", sc, expect(0, [[0.5, 0.5, 0.5, 1.0]] * 4), expect(1, [[0.0, 0.0, 0.0, 1.0]] * 4),
+         pixels=left_right_pixels([128, 128, 128, 255], [0, 0, 0, 255]))
+
+
+def per_draw_set_light():
+    # A SetLight for the right draw only: slot 0 becomes a green sun there (enabled by default).
+    green = {"index": 0, **SUN, "diffuse": [0.0, 1.0, 0.0, 1.0]}
+    sc = scene(halves({}, {"light": [green]}), [SUN], WHITE)
+    case("per-draw-set-light", sc, expect(0, [[1.0, 1.0, 1.0, 1.0]] * 4), expect(1, [[0.0, 1.0, 0.0, 1.0]] * 4))
+
+
+def per_draw_view_moves_its_lights():
+    # Both draws are the left quad; the second has its own View, a half turn about y then 1 along z:
+    # x -> -x (the right half), z = 0.5 -> 0.5. Its normals turn to +z, and so must the sun (Direction
+    # (0, 0, 1) -> (0, 0, -1), L = +z): N·L = 1, lit like the first. Lights moved by the frame's View
+    # instead would leave L = -z against N = +z: black.
+    view = rot_y(math.pi)
+    view[3, :3] = (0.0, 0.0, 1.0)
+    quads = [draw(LEFT_QUAD, [FACE] * 4, indices=QUAD_INDICES, **extra) for extra in ({}, {"view": view.tolist()})]
+    sc = scene(quads, [SUN], HALF, {"cullmode": "none"})
+    case("per-draw-view-moves-its-lights", sc, expect(0, [[0.5, 0.5, 0.5, 1.0]] * 4),
+         expect(1, [[0.5, 0.5, 0.5, 1.0]] * 4), pixels=left_right_pixels([128, 128, 128, 255], [128, 128, 128, 255]))
+
+
+def spot_phi_pi_is_float32():
+    # D3D9 holds Phi as a float32: float32(pi) = 3.14159274 > pi, cos(Phi/2) = -4.371139e-8. A vertex at
+    # rho = 0 (beside the light, N facing it) is inside the cone (rho > cos(Phi/2)): with Theta = Phi a hard
+    # edge, Spot = 1. The double pi would put it outside (cos = +6.1e-17 > 0 = rho): black.
+    light = {"type": "spot", "diffuse": [1.0, 1.0, 1.0, 1.0], "position": [0.0, 0.0, 0.0],
+             "direction": [0.0, 0.0, 1.0], "range": 10.0, "attenuation0": 1.0, "theta": math.pi, "phi": math.pi,
+             "falloff": 1.0}
+    # vertex at (1, 0, 0), N = (-1, 0, 0) toward the light: L = (-1, 0, 0), rho = dot(-L, +z) = 0, N·L = 1
+    case("spot-phi-pi-is-float32", scene(points([[1.0, 0.0, 0.0]], [[-1.0, 0.0, 0.0]]), [light], WHITE),
+         expect(0, [[1.0, 1.0, 1.0, 1.0]] * 3))
+
+
+for build in (per_draw_material, per_draw_light_off, per_draw_set_light, per_draw_view_moves_its_lights,
+              spot_phi_pi_is_float32, directional, lights_move_with_view, default_light, point_attenuation, specular_is_attenuated,
               range_hard_cut, spot_cone, spot_theta_equal_phi, eight_lights, material_equation, no_lights,
               default_material, half_grey_rounds_up, lights_sum_before_saturating, material_sources, lighting_off,
               specularenable, specular_models, localviewer, power_zero, normalizenormals, no_normal,

@@ -142,25 +142,32 @@ def _shifted(offset: float) -> dict:
 
 
 def test_terrain_far_from_origin_keeps_float32_precision(renderer):
-    """1e5 (and 1e7) units out, the terrain renders like the same terrain at the origin.
+    """1e5 units out, the terrain renders like the same terrain at the origin; 1e7 out, its vertices
+    still land where float64 puts them.
 
     The vertex data is relative to the block anchor and World·View is formed in float64, so the GPU never
-    sees large coordinates. Blocks stored in world coordinates would show here: at 1e7 a float32 step is 1.
+    sees large coordinates. At 1e7 the View itself is a float32 (as D3D9 holds every matrix), which moves
+    the camera by up to half a unit, so there the frames differ for D3D9 too; the vertex positions still
+    must not: blocks stored in world coordinates (a float32 step of 1 at 1e7) are off by thousands of
+    times more.
     """
     path = HARD_DIR / "terrain_far.toml"
     near = renderer.render(parse_scene(_shifted(-1e5), path))
     assert np.count_nonzero(np.any(near != near[0, 0], axis=2)) > near.shape[0] * near.shape[1] // 5
-    for offset in (0.0, 1e7 - 1e5):
-        scene = parse_scene(_shifted(offset), path)
-        diff = np.abs(renderer.render(scene).astype(int) - near.astype(int)).max(axis=2)
-        # float64 rounding of World·View moves a few pixels by one step, never more
-        assert diff.max() <= 1 and np.count_nonzero(diff) <= 0.005 * diff.size, (offset, diff.max(),
-                                                                                 np.count_nonzero(diff))
-    # The comparison has teeth: the same blocks in world coordinates (anchor at the origin) break up at 1e7.
+    scene = parse_scene(_shifted(0.0), path)
+    diff = np.abs(renderer.render(scene).astype(int) - near.astype(int)).max(axis=2)
+    # float64 rounding of World·View (and the float32 View) moves a few pixels by one step, never more
+    assert diff.max() <= 1 and np.count_nonzero(diff) <= 0.005 * diff.size, (diff.max(), np.count_nonzero(diff))
+    scene = parse_scene(_shifted(1e7 - 1e5), path)
     blocks = [it for it in scene.items if isinstance(it, Block)]
     field = HeightField(scene.heightfield)
-    naive = renderer.render(scene, draws=[block_draw(b, field, (0.0, 0.0, 0.0)) for b in blocks])
-    assert np.abs(naive.astype(int) - near.astype(int)).max() > 8
+    for draw, block in zip(frame_draws(scene), blocks, strict=True):
+        world = draw.vertices["position"].astype(np.float64) + draw.world[3, :3]    # anchor + relative
+        exact = np.c_[world, np.ones(len(world))] @ block.world @ scene.view @ scene.projection
+        ndc = lambda clip: clip[:, :2] / clip[:, 3:]
+        err = [np.abs(ndc(renderer.process_vertices(scene, d)[0]) - ndc(exact)).max()
+               for d in (draw, block_draw(block, field, (0.0, 0.0, 0.0)))]
+        assert err[0] < 1e-5 < 1e-4 < err[1], err     # measured: 1e-7 anchored, 7e-4 in world coordinates
 
 
 def test_terrain_far_vertex_data_is_small(loaded):

@@ -520,7 +520,7 @@ def test_zoom_limit_follows_the_terrain_and_an_explicit_projection():
         s.on_scroll(-1)
     depth = _view_depths(s.scene(), np.array(tri))
     assert 0.95 * 50.0 < depth.max() < 50.0
-    np.testing.assert_array_equal(s.scene().projection, proj)
+    np.testing.assert_array_equal(s.scene().projection, proj.astype(np.float32))   # as loaded: a D3DMATRIX
 
 
 def _ground(eye) -> float:
