@@ -82,7 +82,7 @@ def color_source_zero(scene: Scene, draw: Draw, which: str) -> bool:
     """True when the colour D3D9 takes Cd/Ca/Ce/Cs from is black (rgb) for every vertex of the draw."""
     src = d3d.material_source(draw.render_state, which, draw.fvf)
     if src == "material":
-        return rgb_zero(getattr(scene.material, which))
+        return rgb_zero(getattr(scene.state_at(draw).material, which))
     return vertex_colors_zero(draw, src)
 
 
@@ -129,7 +129,7 @@ def _black_material(scene: Scene, lit: list) -> list:
     for d in lit:
         srcs = [d3d.material_source(d.render_state, w, d.fvf) for w in ("diffuse", "ambient", "emissive")]
         if all(s == "material" for s in srcs) and all(
-                rgb_zero(getattr(scene.material, w)) for w in ("diffuse", "ambient", "emissive")):
+                rgb_zero(getattr(scene.state_at(d).material, w)) for w in ("diffuse", "ambient", "emissive")):
             pairs.append((d.where, "lighting is on, the diffuse, ambient and emissive colours all come from "
                                    "[material] (no vertex colour source) and [material] diffuse, ambient and "
                                    "emissive are zero (D3D9's default material, as if SetMaterial was never "
@@ -139,9 +139,10 @@ def _black_material(scene: Scene, lit: list) -> list:
 
 
 def _black_frame(scene: Scene, lit: list) -> list:
-    if scene.enabled_lights or not lit:
+    dark = [d for d in lit if not scene.state_at(d).enabled_lights]      # no light on at the draw
+    if not dark:
         return []
-    black = [d.where for d in lit
+    black = [d.where for d in dark
              if rgb_zero(ambient_rgb(d.render_state.ambient)) and color_source_zero(scene, d, "emissive")]
     if not black:
         return []
@@ -176,11 +177,13 @@ def _unnormalised(scene: Scene, lit: list) -> list:
                                    "NORMALIZENORMALS is off; D3D9 lights them as given, so diffuse and "
                                    "specular are scaled by the wrong amount; give unit normals or set "
                                    "render_state.normalizenormals = true"))
-        wv = d.world @ scene.view
+        view = scene.state_at(d).view
+        wv = d.world @ view
         nm = d3d.normal_matrix(wv)
         s = _scale_factors(nm)
         if np.any(np.abs(s - 1.0) > NORMAL_TOLERANCE):
-            sources = [src for src, m in ((_origin_of_world(scene, d), d.world), ("transform.view", scene.view))
+            own_view = "its own view" if d.view is not None else "transform.view"
+            sources = [src for src, m in ((_origin_of_world(scene, d), d.world), (own_view, view))
                        if np.any(np.abs(_scale_factors(m[:3, :3]) - 1.0) > NORMAL_TOLERANCE)]
             src = " and ".join(sources) or "World·View"
             span = fmt(s.min()) if np.isclose(s.min(), s.max()) else f"{fmt(s.min())}..{fmt(s.max())}"
@@ -197,9 +200,11 @@ def _specular_off(scene: Scene, lit: list) -> list:
     if not off:
         return []
     tables = []
-    if not rgb_zero(scene.material.specular):
-        tables.append("[material] specular")
-    tables += [f"light[{s.index}] specular" for s in scene.enabled_lights if not rgb_zero(s.light.specular)]
+    for d in [d for d in lit if not d.render_state.specularenable]:      # the state in force at each
+        at = scene.state_at(d)
+        mine = (["[material] specular"] if not rgb_zero(at.material.specular) else []) + [
+            f"light[{s.index}] specular" for s in at.enabled_lights if not rgb_zero(s.light.specular)]
+        tables += [t for t in mine if t not in tables]
     if not tables:
         return []
     return [f"{', '.join(tables)}: a specular colour is set but SPECULARENABLE is off for {join(off)}; "
@@ -208,32 +213,38 @@ def _specular_off(scene: Scene, lit: list) -> list:
 
 
 def _lights_missing_geometry(scene: Scene, lit: list) -> list:
-    local = [s for s in scene.enabled_lights if s.light.type in ("point", "spot")]
-    if not local or not lit:
-        return []
-    view = scene.view
-    P = np.concatenate([view_positions(d, view) for d in lit])
-    n = len(P)
-    # Per-pixel draws light interpolated positions, which can fall inside a cone or range between vertices.
-    caveat = (" (perpixel draws may still catch it between vertices)"
-              if any(d.render_state.shademode == "perpixel" for d in lit) else "")
+    """Point and spot lights that reach no vertex of the draws they are enabled for (each in the View in
+    force at that draw): for a frame without per-draw state, the frame's lit vertices."""
+    users: dict = {}                      # (index, light) -> [(draw, its ViewLight)], in draw order
+    for d in lit:
+        at = scene.state_at(d)
+        for v in d3d.view_lights([s for s in at.lights if s.light.type in ("point", "spot")], at.view):
+            users.setdefault((v.index, v.light), []).append((d, v))
     lines = []
-    view_of = {v.index: v for v in d3d.view_lights(local, view)}
-    for slot in local:
-        L = slot.light
-        where = f"light[{slot.index}]"
-        delta = P - view_of[slot.index].position     # light to vertex
+    for (index, L), pairs in sorted(users.items(), key=lambda kv: kv[0][0]):
+        where = f"light[{index}]"
+        draws = [d for d, _ in pairs]
+        P = [view_positions(d, scene.state_at(d).view) for d in draws]
+        delta = np.concatenate([p - v.position for p, (_, v) in zip(P, pairs)])    # light to vertex
+        dirs = np.concatenate([np.tile(v.direction, (len(p), 1)) for p, (_, v) in zip(P, pairs)])
+        n = len(delta)
+        whose = (f"the frame's {n} lit vertices" if len(draws) == len(lit)
+                 else f"the {n} lit vertices of {join([d.where for d in draws])}")
+        whose_all = (f"all {n} lit vertices of the frame" if len(draws) == len(lit)
+                     else f"all {n} lit vertices of {join([d.where for d in draws])}")
+        # Per-pixel draws light interpolated positions, which can fall inside a cone or range between vertices.
+        caveat = (" (perpixel draws may still catch it between vertices)"
+                  if any(d.render_state.shademode == "perpixel" for d in draws) else "")
         dist = np.linalg.norm(delta, axis=1)
         nearest = float(dist.min())
         if nearest > L.range:
-            lines.append(f"{where}: the {L.type} light's range {fmt(L.range)} reaches none of the frame's {n} "
-                         f"lit vertices (the nearest is {fmt(nearest)} away) and D3D9 cuts light off "
+            lines.append(f"{where}: the {L.type} light's range {fmt(L.range)} reaches none of {whose} "
+                         f"(the nearest is {fmt(nearest)} away) and D3D9 cuts light off "
                          f"beyond the range, so it lights nothing{caveat}; set {where} range >= "
                          f"{fmt(math.ceil(nearest))} or move its position closer")
         if L.type == "spot":
-            d = view_of[slot.index].direction
             away = dist > 0
-            rho = (delta[away] @ d) / dist[away]
+            rho = np.einsum("ij,ij->i", delta[away], dirs[away]) / dist[away]
             cos_phi = math.cos(L.phi / 2.0)
             if rho.size and not np.any(rho > cos_phi):
                 off_axis = math.acos(float(np.clip(rho.max(), -1.0, 1.0)))
@@ -241,7 +252,7 @@ def _lights_missing_geometry(scene: Scene, lit: list) -> list:
                 widen = (f" or widen phi (phi > {fmt(need)} rad)" if need < math.pi else
                          " (no phi up to pi reaches it from this direction)")
                 lines.append(f"{where}: the spot light's cone (phi = {fmt(L.phi)} rad, half angle "
-                             f"{fmt(math.degrees(L.phi / 2))}°) misses all {n} lit vertices of the frame (the "
+                             f"{fmt(math.degrees(L.phi / 2))}°) misses {whose_all} (the "
                              f"closest is {fmt(math.degrees(off_axis))}° off its axis), and D3D9 lights per "
                              f"vertex, so it lights nothing{caveat}; aim {where} direction at the "
                              f"geometry{widen}")

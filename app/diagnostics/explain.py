@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .. import d3d
 from ..gl.variants import scene_variants, slot_order
 from ..scene import Draw, Scene, frame_draws
@@ -22,22 +24,24 @@ PATHS = ("glsl", "legacy")
 class _Group:
     key: object
     ambient: int
+    material: object             # the material in force at its draws (terms name its colours)
     wheres: list
     draw: Draw
 
 
-def _light_lines(scene: Scene) -> list:
-    views = slot_order(d3d.view_lights(scene.lights, scene.view))
+def _light_lines(state, head: str = "lights", indent: str = "  ") -> list:
+    """The lights enabled under `state` (a DrawState) in view space by its View."""
+    views = slot_order(d3d.view_lights(state.lights, state.view))
     out = []
-    enabled = scene.enabled_lights
-    disabled = [s for s in scene.lights if not s.enabled]
-    out.append(f"lights: {len(enabled)} enabled in view space (moved by View only; "
+    enabled = state.enabled_lights
+    disabled = [s for s in state.lights if not s.enabled]
+    out.append(f"{head}: {len(enabled)} enabled in view space (moved by View only; "
                f"slots by type, then index){'' if not disabled else ', disabled: ' + ', '.join(f'light[{s.index}]' for s in disabled)}")
     if not enabled:
-        out.append("  (none)")
+        out.append(f"{indent}(none)")
     for i, v in enumerate(views):
         L, slot = v.light, v
-        head = f"  light[{slot.index}] -> slot {i}: {L.type}"
+        head = f"{indent}light[{slot.index}] -> slot {i}: {L.type}"
         cols = (f"diffuse {fmt_vec(L.diffuse)}, specular {fmt_vec(L.specular)}, ambient {fmt_vec(L.ambient)}")
         if L.type == "directional":
             out.append(f"{head}, direction {fmt_vec(views[i].direction)} (L = -direction), {cols}")
@@ -56,21 +60,46 @@ def _light_lines(scene: Scene) -> list:
     return out
 
 
+def _per_draw_lines(scene: Scene, draws: list) -> list:
+    """Each draw whose material, lights, View or Projection differ from the frame's: what it has instead
+    (nothing for a frame without per-draw state)."""
+    frame = scene.frame_state
+    out = []
+    for d in draws:
+        at = scene.state_at(d)
+        if at == frame:
+            continue
+        own = [name for name, same in (("material", at.material == frame.material),
+                                       ("lights", at.lights == frame.lights),
+                                       ("view", np.array_equal(at.view, frame.view)),
+                                       ("projection", np.array_equal(at.projection, frame.projection))) if not same]
+        out.append(f"  {d.where}: its own {', '.join(own)}")
+        if "material" in own:
+            m = at.material
+            out.append(f"    material: diffuse {fmt_vec(m.diffuse)}, ambient {fmt_vec(m.ambient)}, specular "
+                       f"{fmt_vec(m.specular)}, emissive {fmt_vec(m.emissive)}, power {fmt(m.power)}")
+        if "lights" in own or "view" in own:
+            out += _light_lines(at, "    lights", "      ")
+    return (["state that changes between draws (the frame's tables hold for the other draws):"] + out
+            if out else [])
+
+
 def _term_lines(scene: Scene, g: _Group) -> list:
-    key, d, st, m = g.key, g.draw, g.draw.render_state, scene.material
+    key, d, st, m = g.key, g.draw, g.draw.render_state, g.material
     if not key.lighting:
         c0 = "vertex diffuse" if d.fvf.diffuse else "white (no diffuse in the format)"
         c1 = "vertex specular" if d.fvf.specular else "0"
         why = "pre-transformed (xyzrhw), never lit whatever lighting says" if d.fvf.rhw else "unlit"
         return [f"    {why}: colour0 = {c0}, colour1 = {c1}"
                 f"{' (added: specularenable)' if st.specularenable else ' (not added: specularenable off)'}"]
-    lights = [s.light for s in scene.enabled_lights]
+    lights = [s.light for s in scene.state_at(d).enabled_lights]
     Cd, Cs, Ca, Ce = key.sources
     ga = ambient_rgb(st.ambient)
 
     def src(name, which):
         if name == "material":
-            return f"[material] {which} {fmt_vec(getattr(m, which))}"
+            table = "[material]" if m == scene.material else f"[{d.where}.material]"
+            return f"{table} {which} {fmt_vec(getattr(m, which))}"
         return SOURCE_NAMES[name]
 
     def live(flag, why_not):
@@ -119,14 +148,16 @@ def explain(scene: Scene, path: str = "glsl") -> str:
     out.append(f"diagnostics: {len(diags) or 'none'}")
     out += [f"  warning: {d}" for d in diags]
 
-    enabled = len(scene.enabled_lights)
     groups: list = []
     out.append(f"draws: {len(draws)} (file order, blocks as indexed triangle lists)")
     for d, (key, reach) in zip(draws, scene_variants(scene, draws)):
-        gid = next((i for i, g in enumerate(groups) if g.key == key and g.ambient == d.render_state.ambient),
-                   None)
+        at = scene.state_at(d)
+        enabled = len(at.enabled_lights)
+        gid = next((i for i, g in enumerate(groups) if g.key == key and g.ambient == d.render_state.ambient
+                    and g.material == at.material), None)
         if gid is None:
-            groups.append(_Group(key=key, ambient=d.render_state.ambient, wheres=[d.where], draw=d))
+            groups.append(_Group(key=key, ambient=d.render_state.ambient, material=at.material, wheres=[d.where],
+                                 draw=d))
             gid = len(groups) - 1
         else:
             groups[gid].wheres.append(d.where)
@@ -137,13 +168,14 @@ def explain(scene: Scene, path: str = "glsl") -> str:
                     f"lighting {'on' if st.lighting else 'off'}")
         if st.lighting and not d.fvf.rhw and len(reach) < enabled:
             reached = {v.index for v in reach}
-            missed = ", ".join(f"light[{s.index}]" for s in scene.enabled_lights if s.index not in reached)
+            missed = ", ".join(f"light[{s.index}]" for s in at.enabled_lights if s.index not in reached)
             lighting += f", {len(reach)} of {enabled} lights reach it ({missed}: Range or cone misses it)"
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
                    f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
                    f"{st.shademode}, {lighting}"
                    f"{f'; variant #{gid + 1}' if path == 'glsl' else ''}")
-    out += _light_lines(scene)
+    out += _light_lines(scene.frame_state)
+    out += _per_draw_lines(scene, draws)
     if path == "legacy":
         return "\n".join(out + legacy_lines(scene, draws)) + "\n"
     out.append(f"shader variants: {len(groups)}")

@@ -34,7 +34,7 @@ class Loss:
 def _specular_live(scene: Scene, draw: Draw) -> bool:
     st = draw.render_state
     return (st.specularenable and draw.fvf.normal
-            and any(not rgb_zero(s.light.specular) for s in scene.enabled_lights))
+            and any(not rgb_zero(s.light.specular) for s in scene.state_at(draw).enabled_lights))
 
 
 def losses(scene: Scene, draw: Draw) -> list:
@@ -58,8 +58,9 @@ def losses(scene: Scene, draw: Draw) -> list:
     if specular and st.specular_model == "reflect":
         out.append(Loss("approximates", "specular_model reflect",
                         "GL's only specular is the halfway form (N·H)^Power"))
-    if specular and scene.material.power > MAX_SHININESS:
-        out.append(Loss("approximates", f"[material] power {fmt(scene.material.power)}",
+    m = scene.state_at(draw).material
+    if specular and m.power > MAX_SHININESS:
+        out.append(Loss("approximates", f"[material] power {fmt(m.power)}",
                         f"GL_SHININESS is at most {fmt(MAX_SHININESS)}: highlights come out wider"))
     plan = legacy_draw(scene, draw)
     if plan.color.dropped:
@@ -68,7 +69,7 @@ def losses(scene: Scene, draw: Draw) -> list:
         for which, src in plan.color.dropped:
             out.append(Loss("drops", f"render_state.{SOURCE_STATES[which]} {src}",
                             f"glColorMaterial feeds one vertex colour ({source} -> {fed}); "
-                            f"{which} is [material] {which} {fmt_vec(getattr(scene.material, which))} instead"))
+                            f"{which} is [material] {which} {fmt_vec(getattr(m, which))} instead"))
     if specular:
         out.append(Loss("drops", "the specular alpha (colour1.a = Cs.a)",
                         "GL's secondary colour has no alpha; no effect on the frame (alpha is colour0.a)"))
@@ -77,11 +78,12 @@ def losses(scene: Scene, draw: Draw) -> list:
 
 def _light_losses(scene: Scene, draw: Draw) -> list:
     out = []
-    P = view_positions(draw, scene.view)
+    at = scene.state_at(draw)                  # the View and lights in force at the draw
+    P = view_positions(draw, at.view)
     n = len(P)
     scaled = np.zeros(n)            # per vertex: sum over the lights of Atten times its largest colour
     on_light = np.zeros(n, dtype=bool)
-    for slot, v in zip(scene.enabled_lights, d3d.view_lights(scene.enabled_lights, scene.view)):
+    for slot, v in zip(at.enabled_lights, d3d.view_lights(at.enabled_lights, at.view)):
         L = v.light
         if L.type == "directional":
             continue
@@ -103,7 +105,7 @@ def _light_losses(scene: Scene, draw: Draw) -> list:
             rho = (delta[away] @ v.direction) / dist[away]
             inside = int(np.count_nonzero(rho > math.cos(L.phi / 2.0)))
             if inside:
-                light = next(g for g in gl_lights(scene) if g.index == slot.index)
+                light = next(g for g in gl_lights(scene, draw) if g.index == slot.index)
                 out.append(Loss("approximates", f"light[{slot.index}] theta {fmt(L.theta)} / falloff "
                                                 f"{fmt(L.falloff)}",
                                 f"GL has no inner cone: spot factor rho^{fmt(light.spot_exponent)} inside "
@@ -154,6 +156,13 @@ def legacy_lines(scene: Scene, draws: list) -> list:
     lights = gl_lights(scene)
     out.append(f"  lights: {len(lights)}" + ("" if lights else " (none)"))
     out += [_light_line(g) for g in lights]
+    frame = scene.frame_state
+    for d in draws:                   # glLight again before a draw whose lights or View differ
+        at = scene.state_at(d)
+        if at.lights != frame.lights or not np.array_equal(at.view, frame.view):
+            mine = gl_lights(scene, d)
+            out.append(f"  {d.where}: its own lights: {len(mine)}" + ("" if mine else " (none)"))
+            out += ["  " + _light_line(g) for g in mine]
     out.append("  draws:")
     order, groups = [], {}
     for d in draws:

@@ -92,10 +92,12 @@ def _floats(v) -> tuple:
     return tuple(float(x) + 0.0 for x in v)     # + 0.0: no -0 in what explain prints
 
 
-def gl_lights(scene: Scene) -> list:
-    """The scene's enabled lights, in index order, as the GL lights a careful port sets."""
+def gl_lights(scene: Scene, draw: Optional[Draw] = None) -> list:
+    """The enabled lights in force at `draw` (default: the frame's), in index order and moved into eye
+    space by the View in force there, as the GL lights a careful port sets."""
+    at = scene.frame_state if draw is None else scene.state_at(draw)
     out = []
-    for slot, v in enumerate(d3d.view_lights(scene.lights, scene.view)):
+    for slot, v in enumerate(d3d.view_lights(at.lights, at.view)):
         L = v.light
         pos = np.append(v.position, 1.0) @ EYE_FLIP
         direction = np.append(v.direction, 0.0) @ EYE_FLIP
@@ -172,7 +174,7 @@ class LegacyDraw:
 
 
 def legacy_draw(scene: Scene, draw: Draw) -> LegacyDraw:
-    st, m, fvf = draw.render_state, scene.material, draw.fvf
+    st, m, fvf = draw.render_state, scene.state_at(draw).material, draw.fvf
     lit = st.lighting and not fvf.rhw           # D3DFVF_XYZRHW is never lit
     color = color_material(st, fvf) if lit else ColorMaterial(None, None, (), ())
     return LegacyDraw(
@@ -191,7 +193,7 @@ def modelview(draw: Draw, scene: Scene) -> np.ndarray:
     the identity for pre-transformed vertices."""
     if draw.fvf.rhw:
         return np.identity(4, dtype="f4")
-    return np.ascontiguousarray(draw.world @ scene.view @ EYE_FLIP, dtype="f4")
+    return np.ascontiguousarray(draw.world @ scene.state_at(draw).view @ EYE_FLIP, dtype="f4")
 
 
 def _to_gl(scene: Scene) -> np.ndarray:
@@ -218,4 +220,5 @@ def projection(scene: Scene, draw: Draw = None) -> np.ndarray:
                            [0.0, 0.0, 1.0, 0.0],
                            [-1.0, 1.0, 0.0, 1.0]])
         return np.ascontiguousarray(pixels @ _to_gl(scene), dtype="f4")
-    return np.ascontiguousarray(EYE_FLIP @ scene.projection @ _to_gl(scene), dtype="f4")
+    proj = scene.projection if draw is None else scene.state_at(draw).projection
+    return np.ascontiguousarray(EYE_FLIP @ proj @ _to_gl(scene), dtype="f4")

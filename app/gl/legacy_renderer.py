@@ -98,12 +98,13 @@ class LegacyRenderer:
         GL.glLightf(n, GL.GL_QUADRATIC_ATTENUATION, light.attenuation[2])
         GL.glEnable(n)
 
-    def _set_lights(self, scene: Scene) -> None:
+    def _set_lights(self, scene: Scene, draw: Draw) -> None:
+        """glLight for the lights in force at `draw`, in eye space (the modelview is the identity)."""
         GL.glMatrixMode(GL.GL_MODELVIEW)
         GL.glLoadIdentity()
         for i in range(MAX_LIGHTS):
             GL.glDisable(GL.GL_LIGHT0 + i)
-        for light in gl_lights(scene):
+        for light in gl_lights(scene, draw):
             self._set_light(light)
         GL.glLightModeli(GL.GL_LIGHT_MODEL_COLOR_CONTROL, GL.GL_SEPARATE_SPECULAR_COLOR)
         GL.glLightModeli(GL.GL_LIGHT_MODEL_TWO_SIDE, GL.GL_FALSE)
@@ -173,8 +174,12 @@ class LegacyRenderer:
         fbo.clear(*d3d.d3dcolor_to_rgba([scene.target.clear])[0], depth=scene.target.clear_z)
         GL.glUseProgram(0)
         GL.glBindVertexArray(0)
-        self._set_lights(scene)
+        lit = None                           # (lights, View) the GL lights were set for
         for draw in frame_draws(scene) if draws is None else draws:
+            at = scene.state_at(draw)
+            if lit is None or lit[0] is not at.lights or lit[1] is not at.view:   # a port sets them per object
+                self._set_lights(scene, draw)
+                lit = (at.lights, at.view)
             p = legacy_draw(scene, draw)
             apply_render_state(self.ctx, draw.render_state, fbo, self._polygon_mode)
             self._set_lighting(p)
