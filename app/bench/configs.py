@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..d3d import Light, LightSlot
+from ..d3d import Light, LightSlot, Material
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, HeightField, Scene, block_draw, frame_draws, load_scene
 
@@ -26,7 +26,8 @@ COMPARE_CELLS = 32                # where the uber shader and the NumPy referenc
 UPLOAD_CELLS = (32, 64)           # densities at which per-draw upload and the block work are timed
 BLOCK_SIZE = 1024.0               # world units per block side: cell_width = BLOCK_SIZE / cells
 DEFAULT_OUTPUT = Path("out") / "bench"
-GROUPS = ("density", "variants", "upload", "reference", "legacy", "lights", "submit")   # --only; floor: always
+GROUPS = ("density", "variants", "upload", "reference", "legacy", "lights", "submit", "materials")
+# --only names these; the floor always runs
 LIGHTS_CELLS = 32                 # the lights group: the lab's 2x2 terrain of 32x32 blocks (64x64 cells)
 LIGHTS_SHADES = ("gouraud", "perpixel")
 
@@ -105,6 +106,23 @@ def lab_scene(base: Scene, cells: int, shade: str) -> Scene:
                    render_state=replace(base.render_state, **changes))
 
 
+# The materials group: each of the four blocks coloured by a material of its own (SetMaterial per draw,
+# COLORVERTEX off) instead of by its vertex colours: per-draw state must cost no more than vertex colours.
+BLOCK_HUES = ((0.23, 0.49, 0.17), (0.85, 0.78, 0.63), (0.75, 0.5, 0.38), (0.38, 0.56, 0.82))
+
+
+def materials_scene(scene: Scene) -> Scene:
+    """`scene` with every [[block]] given its own material (BLOCK_HUES) and COLORVERTEX off for it."""
+    items, hues = [], iter(BLOCK_HUES * len(scene.items))
+    for it in scene.items:
+        if isinstance(it, Block):
+            hue = (*next(hues), 1.0)
+            it = replace(it, material=replace(scene.material, diffuse=hue, ambient=hue),
+                         render_state=replace(it.render_state, colorvertex=False))
+        items.append(it)
+    return replace(scene, items=tuple(items))
+
+
 def base_scene(width: int, height: int) -> Scene:
     return load_scene(BASE_SCENE).with_size(width, height)
 
@@ -178,7 +196,7 @@ def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, s
                            draws, light_set=light_set, **how)
 
     configs = []
-    if any(settings.runs(g) for g in ("density", "variants", "upload", "reference", "legacy")):
+    if any(settings.runs(g) for g in ("density", "variants", "upload", "reference", "legacy", "materials")):
         configs += [frame(density_key(shade, cells), f"{shade} {cells}", "density", cells, shade)
                     for shade in SHADES for cells in DENSITIES]
     elif settings.runs("submit"):            # its unchanged frame is the density frame at COMPARE_CELLS
@@ -190,6 +208,11 @@ def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, s
     if settings.runs("upload"):
         configs += [frame(f"up/gouraud/{cells}", f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
                     for cells in UPLOAD_CELLS]
+    if settings.runs("materials"):
+        frame(density_key("gouraud", COMPARE_CELLS), "", "density", COMPARE_CELLS, "gouraud")   # built once
+        scene = materials_scene(built[COMPARE_CELLS, "gouraud"][0])
+        configs.append(FrameConfig(f"materials/gouraud/{COMPARE_CELLS}", f"materials gouraud {COMPARE_CELLS}",
+                                   "materials", COMPARE_CELLS, "gouraud", scene, tuple(frame_draws(scene))))
     if legacy and settings.runs("legacy"):
         configs += [frame(f"legacy/{shade}/{cells}", f"legacy {shade} {cells}", "legacy", cells, shade,
                           upload="up", path="legacy") for shade in LEGACY_SHADES for cells in DENSITIES]

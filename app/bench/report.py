@@ -32,6 +32,11 @@ def _note(r: dict) -> str:
                 f"{r['max_diff_vs_glsl']}, {100 * r['within_1lsb_vs_glsl']:.1f}% within 1 LSB")
     if r["group"] == "density":
         return f"{r['triangles']} triangles"
+    if r["group"] == "materials":
+        if r["ratio_to_vertex_colours"] == 1.0:
+            return "the same draws coloured by their vertex colours (one material for the frame)"
+        return (f"a material per block (COLORVERTEX off) / vertex colours {r['ratio_to_vertex_colours']:.2f}x; "
+                "error against the NumPy reference of this frame")
     if r["kind"] == "cpu":
         return "CPU/upload only, no image"
     return ""
@@ -136,10 +141,11 @@ LEGEND = {"variants": "uber shader (32 cells)", "upload": "per-draw upload (up)"
 def plotted(report: dict) -> list:
     """The rows drawn as points: every frame configuration with an error, once each (the "specialised"
     and "static" rows of the variant and upload groups repeat a density measurement). The lights group
-    is left out: another size, another floor."""
+    is left out (another size, another floor), and so is the materials group (another frame, another
+    truth: its point would not compare with the others)."""
     seen, pts = set(), []
     for r in report["results"]:
-        if r["kind"] != "frame" or r["group"] in ("floor", "lights") or not r.get("mean_err"):
+        if r["kind"] != "frame" or r["group"] in ("floor", "lights", "materials") or not r.get("mean_err"):
             continue
         if r["name"].startswith(("specialised", "static")) or r["name"] in seen:
             continue

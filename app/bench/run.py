@@ -98,6 +98,7 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
             if settings.runs("reference"):
                 results += reference_rows(m, settings, log)
             results += legacy_rows(m)
+            results += materials_rows(m)
         if lights_base is not None:
             results += lights_rows(m, floors["floor/lights"].image())
         if submit is not None:
@@ -271,6 +272,25 @@ def paired_rows(m: Measured, group: str, against: str) -> list:
                           **m.errors(img)))
         rows.append(m.row(group, m.timed[base], f"{against} {cfg.shade} {cfg.cells}", **common, upload="static",
                           **{f"ratio_to_{against}": 1.0, f"max_diff_vs_{against}": 0}, **m.errors(base_img)))
+    return rows
+
+
+def materials_rows(m: Measured) -> list:
+    """The terrain with a material per block (COLORVERTEX off) beside the same draws with vertex colours:
+    the ratio of their times. Their colours differ by design; the material frame's error is against the
+    NumPy reference of its own frame (the bench's ground truth models the lab's one material)."""
+    from ..reference import render as reference_render
+    rows = []
+    for k, cfg in m.frames.items():
+        if cfg.group == "materials":
+            base = density_key(cfg.shade, cfg.cells)
+            ref, ref_cov = reference_render(cfg.scene, list(cfg.draws))
+            rows.append(m.row("materials", m.timed[k], shade=cfg.shade, cells=cfg.cells, upload=cfg.upload,
+                              triangles=cfg.triangles, ratio_to_vertex_colours=m.timed[k].ms / m.timed[base].ms,
+                              **m.errors(m.images[k], truth={"image": ref, "covered": ref_cov})))
+            rows.append(m.row("materials", m.timed[base], f"vertex colours {cfg.shade} {cfg.cells}", shade=cfg.shade,
+                              cells=cfg.cells, upload="static", triangles=cfg.triangles, ratio_to_vertex_colours=1.0,
+                              **m.errors(m.images[base])))
     return rows
 
 

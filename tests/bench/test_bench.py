@@ -458,3 +458,16 @@ def test_block_work_counts_what_is_uploaded():
         draw = b.generate()
         assert b.vertex_count == len(draw.vertices) == (b.cells + 1) ** 2
         assert b.upload_bytes == len(draw.vertices.tobytes()) + 2 * len(draw.indices)
+
+
+def test_materials_row_times_a_material_per_block_against_vertex_colours(report):
+    """The materials group: the terrain with one material per block (COLORVERTEX off) beside the same draws
+    with vertex colours, as a ratio of one run. Catches a row that times or images the vertex-colour frame
+    twice (its error against the material frame's own reference would be large: other colours), and a
+    baseline that is not the density frame at the same cells."""
+    rows = {r["name"]: r for r in _results(report, "materials")}
+    assert set(rows) == {"materials gouraud 32", "vertex colours gouraud 32"}
+    mat, vc = rows["materials gouraud 32"], rows["vertex colours gouraud 32"]
+    assert mat["ratio_to_vertex_colours"] == pytest.approx(mat["ms"] / vc["ms"])
+    assert vc["ms"] == _row(report, "gouraud 32")["ms"] and vc["triangles"] == mat["triangles"]
+    assert mat["max_err"] <= 2 and mat["mean_err"] < 0.1, mat          # GL against the reference: 1 LSB
