@@ -38,6 +38,7 @@ class Shot:
     lit: bool = True                # some draw has lighting on
     variants: tuple = ()            # (VariantKey.label, (draw, ...)), first use first
     error: str = ""
+    per_draw: tuple = ()            # (draw, what it has of its own: "material", "lights", ...), file order
 
 
 def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
@@ -50,7 +51,18 @@ def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
                 shade_modes=tuple(dict.fromkeys(d.render_state.shademode for d in draws)),
                 lights=tuple(s.light.type for s in scene.enabled_lights),
                 lit=any(d.render_state.lighting for d in draws),
-                variants=tuple((label, tuple(w)) for label, w in groups.items()))
+                variants=tuple((label, tuple(w)) for label, w in groups.items()),
+                per_draw=tuple((d.where, own_state(scene, d)) for d in draws if own_state(scene, d)))
+
+
+def own_state(scene, draw) -> str:
+    """What `draw` has of its own besides World and render states: 'material, lights', or ''."""
+    at, frame = scene.state_at(draw), scene.frame_state
+    if at is frame:
+        return ""
+    return ", ".join(name for name, same in (
+        ("material", at.material == frame.material), ("lights", at.lights == frame.lights),
+        ("view", at.view is frame.view), ("projection", at.projection is frame.projection)) if not same)
 
 
 def failed(name: str, scene_file, error: str) -> Shot:
@@ -77,6 +89,8 @@ def _figure(s: Shot) -> str:
             f"<dt>size</dt><dd>{w}x{h}</dd>"
             f"<dt>shade</dt><dd>{e(', '.join(s.shade_modes)) or 'no draws'}</dd>"
             f"<dt>lights</dt><dd>{e(lights_text(s))}</dd>"
+            + (f"<dt>per draw</dt>" + "".join(f"<dd>{e(w)}: its own {e(what)}</dd>" for w, what in s.per_draw)
+               if s.per_draw else "") +
             f"<dt>variants</dt>{variants or '<dd>none</dd>'}</dl></figcaption></figure>")
 
 

@@ -59,6 +59,7 @@ class LabState:
     def reset(self) -> str:
         self.overrides: dict = {}       # RenderState field -> value, applied to every draw and block
         self.lights = tuple(self.base.lights)
+        self.flipped: set = set()       # light indices keys 1-8 turned over, in every draw that has them
         self.grid: Optional[int] = None
         self.terrain = None             # geometry.Terrain while the dynamic-terrain exercise runs
         self.version = 0                # bumped whenever the geometry or its states change
@@ -94,8 +95,14 @@ class LabState:
             b = replace(b, cells=self.grid, cell_width=b.cells * b.cell_width / self.grid)
         return b
 
+    def _own_lights(self, lights: Optional[tuple]) -> Optional[tuple]:
+        """A draw's own light slots with the lab's toggles applied (None: the frame's, toggled already)."""
+        if lights is None or not self.flipped:
+            return lights
+        return tuple(replace(s, enabled=not s.enabled) if s.index in self.flipped else s for s in lights)
+
     def _block(self, b: Block) -> Block:
-        return replace(self._resized(b), render_state=self._state(b.render_state))
+        return replace(self._resized(b), render_state=self._state(b.render_state), lights=self._own_lights(b.lights))
 
     def _template(self) -> Block:
         """The terrain's first block: the scene's first block at the current grid size."""
@@ -143,7 +150,9 @@ class LabState:
         return s
 
     def _draw(self, d: Draw) -> Draw:
-        return replace(d, render_state=self._state(d.render_state)) if self.overrides else d
+        if not self.overrides and (d.lights is None or not self.flipped):
+            return d
+        return replace(d, render_state=self._state(d.render_state), lights=self._own_lights(d.lights))
 
     def frame_draws(self):
         """(draws, upload) for this frame; the same Draw objects until the state changes.
@@ -191,8 +200,18 @@ class LabState:
             slot = d3d.LightSlot(index=index, enabled=False, light=d3d.DEFAULT_LIGHT)
         if not slot.enabled and sum(s.enabled for s in self.lights) >= d3d.MAX_ACTIVE_LIGHTS:
             return f"light {index} stays off: D3D9 hardware enables at most {d3d.MAX_ACTIVE_LIGHTS} lights"
+        flipped = self.flipped ^ {index}
+        for it in self.base.items:         # a draw with its own lights: the slot turns over there too
+            mine = {s.index: s for s in it.lights or ()}
+            if index in mine and not mine[index].enabled ^ (index in self.flipped) and sum(
+                    s.enabled ^ (s.index in self.flipped) for s in mine.values()) >= d3d.MAX_ACTIVE_LIGHTS:
+                return (f"light {index} stays off: {it.where} would have more than {d3d.MAX_ACTIVE_LIGHTS} "
+                        "lights on")
+        self.flipped = flipped
         slots[index] = replace(slot, enabled=not slot.enabled)
         self.lights = tuple(sorted(slots.values(), key=lambda s: s.index))
+        if any(it.lights is not None for it in self.base.items):
+            self._changed(states=False)    # the draws carry their lights: make them again
         return f"light {index} ({slots[index].light.type}) {_onoff(slots[index].enabled)}"
 
     def set_grid(self, cells: Optional[int]) -> str:
@@ -331,7 +350,8 @@ class LabState:
         """The state in the order that matters: shade mode, lighting and lights first (the title)."""
         st = self.render_state
         on = [str(s.index) for s in self.lights if s.enabled]
-        parts = [st.shademode, f"lighting {_onoff(st.lighting)}", f"lights {' '.join(on) if on else 'none'}",
+        differ = " (draws differ)" if self.base.per_draw else ""   # some draw has its own lights or material
+        parts = [st.shademode, f"lighting {_onoff(st.lighting)}", f"lights {' '.join(on) if on else 'none'}{differ}",
                  f"specular {_onoff(st.specularenable)}", f"local viewer {_onoff(st.localviewer)}",
                  f"normalize {_onoff(st.normalizenormals)}", st.fillmode]
         if self.blocks:

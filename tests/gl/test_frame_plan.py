@@ -169,3 +169,38 @@ def test_a_float_target_gets_the_saturated_colour(fresh):
     finally:
         for o in (fbo, tex, depth):
             o.release()
+
+
+MATERIALS = ROOT / "assets" / "scenes" / "lab" / "blocks_materials.toml"
+
+
+def test_a_frame_with_per_draw_state_still_replays_its_plan(fresh, monkeypatch):
+    """Per-draw materials and lights must not defeat the plan: the unchanged frame is planned once and
+    writes no uniform block again. Catches a plan keyed on (or a resolver returning) new objects per frame."""
+    r = fresh
+    scene = load_scene(MATERIALS).with_size(80, 60)
+    draws = frame_draws(scene)
+    first = r.render(scene, upload="static", draws=draws)
+    plans = []
+    real_plan = r.plan_frame
+    monkeypatch.setattr(r, "plan_frame", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
+    writes = [CountingBuffer(entry[0]) for entry in r._blocks.values()]
+    for entry, counting in zip(r._blocks.values(), writes):
+        entry[0] = counting
+    for _ in range(3):
+        assert np.array_equal(r.render(scene, upload="static", draws=draws), first)
+    assert plans == [] and sum(w.writes for w in writes) == 0
+
+
+def test_blocks_share_their_uniform_buffers_only_when_their_bytes_are_the_same(fresh):
+    """The four blocks of blocks_materials have four materials: four Draw blocks. With
+    one material (a block's own equal to its neighbour's), the buffer is shared again. Catches per-draw
+    materials dropped from the Draw block (one shared block: every block the same colour) and sharing
+    defeated by per-draw state that does not differ."""
+    r = fresh
+    scene = load_scene(MATERIALS).with_size(80, 60)
+    keys = lambda s: [tuple(k for _, k, _ in step.blocks) for step in r.plan(s, upload="static").steps]
+    ks = keys(scene)
+    assert len({k[1] for k in ks}) == 4
+    same = replace(scene, items=tuple(replace(b, material=scene.items[0].material) for b in scene.items))
+    assert len({k[1] for k in keys(same)}) == 1

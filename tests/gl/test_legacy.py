@@ -199,7 +199,17 @@ EXPRESSIBLE = {
     "zfunc less, no z writes": lambda: with_state(terrain(), zfunc="less", zwriteenable=False),
     "lights/directional.toml": lambda: load_scene(ROOT / "assets/scenes/lights/directional.toml"),
     "states/unlit_strip_fan.toml": lambda: load_scene(ROOT / "assets/scenes/states/unlit_strip_fan.toml"),
+    # per-draw state: glLight again before the block the lamp is off for, glMaterial per block (a port
+    # that sets them once per frame lights the block with the lamp, or every block in one colour)
+    "lights/lamp_off_for_one.toml": lambda: load_scene(ROOT / "assets/scenes/lights/lamp_off_for_one.toml"),
+    "lab/blocks_materials.toml, lamp range uncut": lambda: _uncut(load_scene(ROOT / "assets/scenes/lab/blocks_materials.toml")),
 }
+
+
+def _uncut(scene):
+    """The scene with every Range at MAX_RANGE (GL has no Range cut)."""
+    from dataclasses import replace
+    return replace(scene, lights=tuple(replace(s, light=replace(s.light, range=MAX_RANGE)) for s in scene.lights))
 
 
 @pytest.mark.parametrize("name", EXPRESSIBLE)
