@@ -178,7 +178,9 @@ def explain(scene: Scene, path: str = "glsl") -> str:
     out += _per_draw_lines(scene, draws)
     if path == "legacy":
         return "\n".join(out + legacy_lines(scene, draws)) + "\n"
-    out.append(f"shader variants: {len(groups)}")
+    distinct = len({g.key for g in groups})
+    out.append(f"shader variants: {distinct}" + ("" if distinct == len(groups) else
+               f" ({len(groups)} groups of terms: the same variant under another material)"))
     for i, g in enumerate(groups, 1):
         out.append(f"  #{i} {g.key.label}  ({join(g.wheres)})")
         out.append("    terms:")

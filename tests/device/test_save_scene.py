@@ -142,3 +142,39 @@ def test_readme_example_runs_and_its_saved_scene_gives_its_pixels(renderer, tmp_
     ns["device"].close()
     assert ns["image"].shape == (480, 640, 4)
     np.testing.assert_array_equal(renderer.render(load_scene(tmp_path / "frame.toml")), ns["image"])
+
+
+def test_saved_file_takes_the_most_common_state_as_the_frames_and_writes_only_what_differs(tmp_path, renderer):
+    """Three draws: materials A, B, A; the light off for the last one only; the View changed for the middle
+    one. The file's [material], [[light]] and transform.view are the ones most draws use (A, light on, the
+    first View), and only the draws that differ carry [draw.material], [[draw.light]] (a LightEnable, not a
+    whole SetLight) or view. Catches a save that writes the first or last draw's state as the frame's
+    (more per-draw tables than needed) or a SetLight where a LightEnable says it."""
+    A = D3DMATERIAL9(Diffuse=(1.0, 1.0, 1.0, 1.0))
+    B = D3DMATERIAL9(Diffuse=(1.0, 0.0, 0.0, 1.0))
+    fvf = d3d9.D3DFVF_XYZ | d3d9.D3DFVF_NORMAL
+    v = d3d9.vertex_array(fvf, 3)
+    v["position"] = [(-0.5, -0.5, 0.5), (-0.5, 0.5, 0.5), (0.5, -0.5, 0.5)]
+    v["normal"] = (0.0, 0.0, -1.0)
+    with Device(16, 16, device="software") as device:
+        device.SetRenderState(d3d9.D3DRS_CULLMODE, d3d9.D3DCULL_NONE)
+        device.SetLight(0, D3DLIGHT9(Type=d3d9.D3DLIGHT_DIRECTIONAL, Diffuse=(1, 1, 1, 1), Direction=(0, 0, 1)))
+        device.LightEnable(0, True)
+        device.SetFVF(fvf)
+        device.BeginScene()
+        for material, view, light_on in ((A, None, True), (B, d3d9.D3DXMatrixTranslation(0.2, 0, 0), True),
+                                         (A, d3d9.D3DXMatrixIdentity(), False)):
+            device.SetMaterial(material)
+            if view is not None:
+                device.SetTransform(d3d9.D3DTS_VIEW, view)
+            device.LightEnable(0, light_on)
+            device.DrawPrimitiveUP(d3d9.D3DPT_TRIANGLELIST, 1, v, v.itemsize)
+        device.EndScene()
+        image = device.Present()
+        path = device.save_scene(tmp_path / "frame.toml")
+    t = tomllib.loads(path.read_text())
+    assert t["material"]["diffuse"] == [1.0, 1.0, 1.0, 1.0]
+    assert [("material" in d, "view" in d, d.get("light")) for d in t["draw"]] == [
+        (False, False, None), (True, True, None), (False, False, [{"index": 0, "enabled": False}])]
+    assert t["draw"][1]["material"]["diffuse"] == [1.0, 0.0, 0.0, 1.0]
+    np.testing.assert_array_equal(renderer.render(load_scene(path)), image)

@@ -37,7 +37,9 @@ def test_explain_names_each_draws_own_material_in_its_terms():
     text = explain(load_scene(SCENE_DIR / "lab" / "blocks_materials.toml"))
     assert text.count("its own material") == 4
     assert "Cd = [block[2].material] diffuse (0.38, 0.56, 0.82, 1)" in text
-    assert "shader variants: 4" in text
+    # blocks 0-2 share a variant (src=mat everywhere; block 3 is out of the lamp's range): 2 variants,
+    # 4 groups of terms
+    assert "shader variants: 2 (4 groups of terms: the same variant under another material)" in text
 
 
 def test_a_light_off_for_the_draw_it_would_reach_warns_for_the_draws_it_is_on_for():
