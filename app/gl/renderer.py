@@ -493,8 +493,8 @@ class Renderer:
                    clear: bool = True) -> None:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one).
 
-        clear=False draws on top of what `fbo` holds, depth included: the device API draws a frame whose
-        lights, material or View change between draws as several scenes into one back buffer."""
+        clear=False draws on top of what `fbo` holds, depth included. Each draw uses the View,
+        Projection, material and lights in force at it (Scene.state_at)."""
         if upload not in UPLOADS:
             raise ValueError(f"upload must be one of {UPLOADS}, got {upload!r}")
         self.make_current()
