@@ -61,6 +61,9 @@ def quad(rect, z) -> np.ndarray:
 
 def present(device: Device, calls: list) -> np.ndarray:
     device.SetRenderState(d3d9.D3DRS_CULLMODE, d3d9.D3DCULL_NONE)
+    # Draw order decides overlaps: coplanar or crossing quads would otherwise leave depth ties, where
+    # float32 (GL) and float64 (reference) may pick differently; that is not what these tests are about.
+    device.SetRenderState(d3d9.D3DRS_ZENABLE, d3d9.D3DZB_FALSE)
     device.SetRenderState(d3d9.D3DRS_SPECULARENABLE, d3d9.TRUE)
     device.SetRenderState(d3d9.D3DRS_AMBIENT, 0x00202020)
     device.SetLight(0, LIGHTS[0])

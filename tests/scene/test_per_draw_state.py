@@ -150,3 +150,17 @@ def test_table_keys_is_what_the_loader_allows():
     assert {"material", "light", "view", "projection", "world", "render_state"} <= TABLE_KEYS["draw"]
     assert TABLE_KEYS["draw"] - TABLE_KEYS["block"] == {"primitive", "fvf", "positions", "normals", "diffuse",
                                                         "specular", "indices"} - {"diffuse"}
+
+
+def test_world_view_is_checked_with_the_draws_own_view():
+    """A draw's view that overflows World·View in float32 is refused at that draw's view; the same view as
+    the frame's is refused at transform.view. Catches a check that multiplies World by the frame's View."""
+    huge = [[1e30, 0, 0, 0], [0, 1e30, 0, 0], [0, 0, 1e30, 0], [0, 0, 0, 1]]
+    world = [[1e10, 0, 0, 0], [0, 1e10, 0, 0], [0, 0, 1e10, 0], [0, 0, 0, 1]]
+    with pytest.raises(SceneError) as e:
+        load([{}, {"view": huge, "world": world}], lights=())
+    assert (e.value.table, e.value.key) == ("draw[1]", "world")
+    with pytest.raises(SceneError) as e:
+        load([{}, {"view": huge}], lights=(), transform={"world": world})
+    assert (e.value.table, e.value.key) == ("draw[1]", "view")
+    load([{}, {"world": world}], lights=())                  # the frame's identity View: fine
