@@ -148,8 +148,9 @@ def test_table_keys_is_what_the_loader_allows():
         with pytest.raises(SceneError, match="bogus"):
             load([{key: [data] if key == "light" else data}])
     assert {"material", "light", "view", "projection", "world", "render_state"} <= TABLE_KEYS["draw"]
-    assert TABLE_KEYS["draw"] - TABLE_KEYS["block"] == {"primitive", "fvf", "positions", "normals", "diffuse",
-                                                        "specular", "indices"} - {"diffuse"}
+    # [[block]] takes the same per-draw keys; only the vertex stream's keys are the draw's alone
+    assert TABLE_KEYS["draw"] - TABLE_KEYS["block"] == {"primitive", "fvf", "positions", "normals", "specular",
+                                                        "indices"}
 
 
 def test_world_view_is_checked_with_the_draws_own_view():
