@@ -1,7 +1,10 @@
 """Lights as D3D9's vertex pipeline uses them: moved into view space by View only.
 
 This is the one place that transforms lights (position with w = 1, direction with w = 0) and the one
-guarded normalize. The GL renderer's uniforms, the diagnostics and the scene validation use it; the
+guarded normalize. It is also the one place that says what a View which SetLight could not foresee does
+to a light (`lost`): a direction that becomes zero or overflows 32-bit floats is L = 0 (a directional
+light then adds only its ambient term, a spot nothing: rho = 0 is outside its cone), a position that
+overflows is beyond any Range (the light adds nothing). Such a light never reaches a shader. The GL renderer's uniforms, the diagnostics and the scene validation use it; the
 NumPy reference and the bench's ground truth keep their own on purpose (they check the code that uses
 this one).
 """
@@ -12,7 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .types import Light
+from .types import FLT_MAX, Light
+
+
+def fits_float32(v) -> bool:
+    """Every entry finite and within float32's range, as the GPU and D3D9's float32 pipeline hold it."""
+    return bool(np.all(np.abs(np.asarray(v, np.float64)) <= FLT_MAX))
 
 
 def normalize(v) -> np.ndarray:
@@ -29,7 +37,15 @@ class ViewLight:
     index: int                 # its SetLight index
     light: Light               # the light as set, in world space
     position: np.ndarray       # (3,) Position·View (w = 1)
-    direction: np.ndarray      # (3,) normalize(Direction·View) (w = 0)
+    direction: np.ndarray      # (3,) normalize(Direction·View) (w = 0); zero when lost
+    lost: str = ""             # "", "direction" or "position": what View took out of float32 range
+
+    @property
+    def adds_nothing(self) -> bool:
+        """True for a light that adds exactly zero everywhere: a point or spot light whose position
+        overflowed, a spot whose direction is gone. (A directional one without direction keeps its
+        ambient term.)"""
+        return self.lost == "position" or (self.lost == "direction" and self.light.type == "spot")
 
     @property
     def type(self) -> str:
@@ -45,12 +61,18 @@ class ViewLight:
 
 
 def to_view(light: Light, view, index: int = 0) -> ViewLight:
-    """The light moved into view space by `view` (a D3DMATRIX, row vectors)."""
+    """The light moved into view space by `view` (a D3DMATRIX, row vectors), with what it lost there."""
     view = np.asarray(view, dtype=np.float64)
     with np.errstate(over="ignore", invalid="ignore"):
         position = (np.append(np.asarray(light.position, np.float64), 1.0) @ view)[:3]
-        direction = normalize((np.append(np.asarray(light.direction, np.float64), 0.0) @ view)[:3])
-    return ViewLight(index=index, light=light, position=position, direction=direction)
+        raw = (np.append(np.asarray(light.direction, np.float64), 0.0) @ view)[:3]
+        direction = normalize(raw) if fits_float32(raw) else np.zeros(3)
+    lost = ""
+    if light.type in ("point", "spot") and not fits_float32(position):
+        lost = "position"
+    elif light.type in ("directional", "spot") and not np.any(direction):
+        lost = "direction"
+    return ViewLight(index=index, light=light, position=position, direction=direction, lost=lost)
 
 
 def view_lights(slots, view) -> list:

@@ -11,6 +11,8 @@ save_scene() give the last frame as one scene file, which holds one of each.
 from __future__ import annotations
 
 import ctypes
+import sys
+import warnings
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Optional
@@ -23,12 +25,13 @@ from ..gl.contexts import ContextError, GlfwError, create_context, create_window
 from ..gl.renderer import Renderer
 from ..scene import Draw, Scene, SceneError, Target
 from ..scene.reader import Reader
-from ..scene.sections import (check_light_in_view, check_rhw, check_world_view, parse_light, parse_material,
-                              parse_render_state, parse_target)
+from ..scene.sections import (check_rhw, check_world_view, parse_light, parse_material, parse_render_state,
+                              parse_target)
 from . import scenefile
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
-from .structs import D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
+from ..diagnostics import diagnose
+from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
 
 # D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
 LIGHT_KEYS = {f.name: f.name.lower() for f in fields(D3DLIGHT9)}
@@ -122,6 +125,13 @@ def _vertex_count(primitive: str, primitive_count: int) -> int:
     return 3 * primitive_count if primitive == "trianglelist" else primitive_count + 2
 
 
+def _reads(primitive: str, primitive_count: int, what: str) -> str:
+    """'513 triangles of a trianglelist read 1539 indices': what primitive_count asks of the data."""
+    n = _vertex_count(primitive, primitive_count)
+    return (f"{primitive_count} triangle{'s' * (primitive_count != 1)} of a {primitive} read{'s' * (primitive_count == 1)} "
+            f"{n} {what}")
+
+
 class Device:
     """IDirect3DDevice9's fixed-function pipeline: the calls of the lecture, D3D9's names and argument
     order, D3D9's default state. `window=True` shows each presented frame in a glfw window (`window`,
@@ -145,6 +155,7 @@ class Device:
         self._draws: list = []                       # (Draw, FrameState) of the frame being recorded
         self._presented: Optional[Frame] = None
         self._window_closed = False
+        self._warned: set = set()                    # the diagnostics issued so far: once per device
         self.window = None                           # the glfw window, for key and mouse callbacks
         if window:
             self.window, self.ctx = self._open_window()
@@ -362,8 +373,10 @@ class Device:
                                            f"(tightly packed, as vertex_array makes them), got {stride}")
         return PRIMITIVES[int(primitive_type)][1], fvf, count
 
-    def _vertices(self, call: str, data, fvf: FVF, first: int, count: int, needed: int) -> np.ndarray:
-        """vertices first..first+count of `data`, copied (UP semantics); `data` must hold `needed`."""
+    def _vertices(self, call: str, data, fvf: FVF, first: int, count: int, needed: int,
+                  reads: Optional[tuple] = None) -> np.ndarray:
+        """vertices first..first+count of `data`, copied (UP semantics); `data` must hold `needed`.
+        `reads`: (primitive, primitive_count) when primitive_count alone says how many are read."""
         if isinstance(data, np.ndarray):
             raw = np.ascontiguousarray(data).tobytes()
         elif isinstance(data, (bytes, bytearray, memoryview)):
@@ -372,8 +385,10 @@ class Device:
             raise D3DError(call, "vertex_data", f"must be a vertex_array (NumPy) or bytes, got {type(data).__name__}")
         stride = fvf.dtype.itemsize
         if len(raw) < needed * stride:
-            raise D3DError(call, "vertex_data", f"holds {len(raw) // stride} vertices of {stride} bytes; the draw "
-                                                f"reads {needed}")
+            held = f"vertex_data holds {len(raw) // stride} vertices of {stride} bytes"
+            if reads is not None:
+                raise D3DError(call, "primitive_count", f"{_reads(*reads, 'vertices')}; {held}")
+            raise D3DError(call, "vertex_data", f"{held}; min_vertex_index + num_vertices = {needed}")
         verts = np.frombuffer(raw, dtype=fvf.dtype, count=count, offset=first * stride).copy()
         for part in ("position", "normal"):
             if part in verts.dtype.names:
@@ -384,7 +399,8 @@ class Device:
                           lambda key: f'vertex_data["position"][{int(key.split("[")[1].rstrip("]")) + first}][3]')
         return verts
 
-    def _indices(self, call: str, data, count: int) -> np.ndarray:
+    def _indices(self, call: str, data, primitive: str, primitive_count: int) -> np.ndarray:
+        count = _vertex_count(primitive, primitive_count)
         if isinstance(data, (bytes, bytearray, memoryview)):
             idx = np.frombuffer(memoryview(data).tobytes(), dtype="<u2")
         else:
@@ -396,7 +412,8 @@ class Device:
                 raise D3DError(call, "index_data", f"must hold integers (16-bit indices), got {idx.dtype}")
             idx = idx.reshape(-1)
         if len(idx) < count:
-            raise D3DError(call, "index_data", f"holds {len(idx)} indices; the draw reads {count}")
+            raise D3DError(call, "primitive_count", f"{_reads(primitive, primitive_count, 'indices')}; "
+                                                    f"index_data holds {len(idx)}")
         idx = idx[:count].astype(np.int64)
         bad = (idx < 0) | (idx > 0xFFFF)
         if bad.any():
@@ -408,7 +425,8 @@ class Device:
         call = "DrawPrimitiveUP"
         primitive, fvf, count = self._draw_setup(call, type, primitive_count, stride)
         n = _vertex_count(primitive, count)
-        self._record(call, primitive, fvf, self._vertices(call, vertex_data, fvf, 0, n, n), None)
+        self._record(call, primitive, fvf, self._vertices(call, vertex_data, fvf, 0, n, n, (primitive, count)),
+                     None)
 
     def DrawIndexedPrimitiveUP(self, type, min_vertex_index, num_vertices, primitive_count, index_data,
                                index_format, vertex_data, stride) -> None:
@@ -418,7 +436,7 @@ class Device:
         num = _uint(call, "num_vertices", num_vertices)
         if index_format != D3DFMT_INDEX16 or isinstance(index_format, bool):
             raise D3DError(call, "index_format", f"must be D3DFMT_INDEX16 ({D3DFMT_INDEX16}), got {index_format!r}")
-        idx = self._indices(call, index_data, _vertex_count(primitive, count))
+        idx = self._indices(call, index_data, primitive, count)
         outside = (idx < first) | (idx >= first + num)
         if outside.any():
             k = int(np.argmax(outside))
@@ -437,13 +455,6 @@ class Device:
                                            material=self._material)
         return self._frame_state
 
-    def _check_in_view(self, call: str, state: FrameState) -> None:
-        """The enabled lights, moved into view space by View, must still be lights in float32."""
-        for slot in state.lights:
-            if slot.enabled:
-                self._checked(call, lambda r: check_light_in_view(r, slot.light, state.view, "light"),
-                              self._field(f"light {slot.index}", LIGHT_KEYS))
-
     def _record(self, call: str, primitive: str, fvf: FVF, vertices, indices) -> None:
         state = self._current_frame_state()
         world = self._transforms[D3DTS_WORLD]
@@ -451,7 +462,6 @@ class Device:
             self._checked(call, lambda r: check_world_view(r, world @ state.view, fvf.normal, "transform",
                                                            "world"),
                           lambda key: "D3DTS_WORLD·D3DTS_VIEW")
-        self._check_in_view(call, state)
         draw = Draw(primitive=primitive, fvf=fvf, vertices=vertices, indices=indices, world=world,
                     render_state=self._state, where=f"draw[{len(self._draws)}]")
         self._draws.append((draw, state))
@@ -467,11 +477,10 @@ class Device:
         if self._in_scene:
             raise D3DError(call, "", "inside BeginScene/EndScene: call EndScene first")
         state = self._current_frame_state()
-        if not self._draws:
-            self._check_in_view(call, state)
         frame = Frame(target=Target(self.width, self.height, *self._clear), draws=tuple(self._draws), state=state,
                       render_state=self._state, world=self._transforms[D3DTS_WORLD])
-        for i, scene in enumerate(frame.scenes(self._scene_path())):
+        scenes = frame.scenes(self._scene_path())
+        for i, scene in enumerate(scenes):
             self._renderer.draw_frame(scene, draws=list(scene.items), fbo=self._back, clear=i == 0)
         make_current(self.ctx)
         data = self._back.read(components=4, alignment=1)
@@ -479,7 +488,19 @@ class Device:
         self._presented, self._draws = frame, []
         if self.window is not None:
             self._show()
+        self._diagnose(scenes)           # last: a warnings filter "error" raises with the frame presented
         return image
+
+    def _diagnose(self, scenes: list) -> None:
+        """Each diagnostic of the frame (what `explain` prints for it) not issued yet by this device, as a
+        D3D9Warning attributed to the caller of Present(). warn_explicit without a registry: Python's
+        "default" action would otherwise show a line only once per program, not once per device."""
+        caller = sys._getframe(2)
+        for line in (line for scene in scenes for line in diagnose(scene, list(scene.items))):
+            if line not in self._warned:
+                self._warned.add(line)
+                warnings.warn_explicit(line, D3D9Warning, caller.f_code.co_filename, caller.f_lineno,
+                                       caller.f_globals.get("__name__"), None, caller.f_globals)
 
     def _show(self) -> None:
         """The back buffer onto the window, stretched to its framebuffer and the right way up (GL memory

@@ -1,11 +1,15 @@
 """The C structs of the device API (D3DLIGHT9, D3DMATERIAL9, FVF vertices) and D3DError.
 
 The structs are plain mutable records, zero by default like a ZeroMemory'd C struct; they are checked
-when they are handed to the device (SetLight, SetMaterial), by the scene loader's own rules.
+when they are handed to the device (SetLight, SetMaterial), by the scene loader's own rules. They take
+only their D3D9 field names (strict_struct): `light.range = 5` would otherwise add an attribute that no
+one reads and leave Range at zero, a black frame without a word.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import difflib
+import functools
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -25,7 +29,52 @@ class D3DError(Exception):
         super().__init__(f"{call}: {argument}: {message}" if argument else f"{call}: {message}")
 
 
-@dataclass
+class D3D9Warning(UserWarning):
+    """A diagnostic of a presented frame: the lecture's cautions in the words `explain` prints for it
+    (app/diagnostics), issued once per device. warnings.simplefilter("error", D3D9Warning) raises them,
+    "ignore" silences them."""
+
+
+class FieldNameError(AttributeError, TypeError):
+    """A name that is not a field of the struct (AttributeError as an attribute, TypeError as a keyword)."""
+
+
+def _field_meant(cls, name: str) -> str:
+    names = [f.name for f in fields(cls)]
+    meant = [n for n in names if n.lower() == str(name).lower()] or difflib.get_close_matches(str(name), names, 1)
+    hint = f"did you mean {meant[0]}? " if meant else ""
+    return f"{cls.__name__} has no field {name!r}; {hint}its fields are {', '.join(names)}"
+
+
+def strict_struct(cls):
+    """A dataclass that refuses any name but its fields: as a constructor keyword, an attribute to set or
+    an attribute to read, with an error that names the field meant."""
+    cls = dataclass(cls)
+    names = frozenset(f.name for f in fields(cls))
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        for name in kwargs:
+            if name not in names:
+                raise FieldNameError(_field_meant(cls, name))
+        init(self, *args, **kwargs)
+
+    def __setattr__(self, name, value):
+        if name not in names:
+            raise FieldNameError(_field_meant(cls, name))
+        object.__setattr__(self, name, value)
+
+    def __getattr__(self, name):          # only called for a name that is not there
+        if name.startswith("__"):
+            raise AttributeError(name)
+        raise FieldNameError(_field_meant(cls, name))
+
+    cls.__init__, cls.__setattr__, cls.__getattr__ = __init__, __setattr__, __getattr__
+    return cls
+
+
+@strict_struct
 class D3DLIGHT9:
     """typedef struct _D3DLIGHT9: colours are D3DCOLORVALUE (r, g, b, a), angles full cone angles in
     radians. Type 0 (a zeroed struct) is no light type: SetLight refuses it, as D3D9 does."""
@@ -44,7 +93,7 @@ class D3DLIGHT9:
     Phi: float = 0.0
 
 
-@dataclass
+@strict_struct
 class D3DMATERIAL9:
     """typedef struct _D3DMATERIAL9; the device's default material is this, all zeros."""
     Diffuse: tuple = ZERO4

@@ -109,6 +109,7 @@ def diagnose(scene: Scene, draws: Optional[list] = None) -> list:
     lines += _black_clear(scene, lit)
     lines += _unnormalised(scene, lit)
     lines += _specular_off(scene, lit)
+    lines += _lights_lost_in_view(scene)
     lines += _lights_missing_geometry(scene, lit)
     return lines
 
@@ -207,6 +208,27 @@ def _specular_off(scene: Scene, lit: list) -> list:
             "set render_state.specularenable = true (or zero the specular colours)"]
 
 
+def _lights_lost_in_view(scene: Scene) -> list:
+    """Enabled lights that View takes out of float32 range (d3d.to_view says how D3D9 then lights them)."""
+    lines = []
+    for v in d3d.view_lights(scene.lights, scene.view):
+        where, kind = f"light[{v.index}]", v.light.type
+        if v.lost == "position":
+            lines.append(f"{where}: the {kind} light's position {fmt_vec(v.light.position)} overflows 32-bit "
+                         f"floats once moved into view space by View, so it is beyond any range and adds "
+                         f"nothing; move {where} position closer or check the view matrix")
+        elif v.lost and kind == "directional":
+            lines.append(f"{where}: the directional light's direction {fmt_vec(v.light.direction)} becomes "
+                         "zero or overflows 32-bit floats once moved into view space by View, so L = 0: "
+                         "N·L = 0 and only its ambient term adds (no diffuse, no specular); check the view "
+                         f"matrix or {where} direction")
+        elif v.lost:
+            lines.append(f"{where}: the spot light's direction {fmt_vec(v.light.direction)} becomes zero or "
+                         "overflows 32-bit floats once moved into view space by View, so rho = 0 is outside "
+                         f"its cone and it adds nothing; check the view matrix or {where} direction")
+    return lines
+
+
 def _lights_missing_geometry(scene: Scene, lit: list) -> list:
     local = [s for s in scene.enabled_lights if s.light.type in ("point", "spot")]
     if not local or not lit:
@@ -222,6 +244,8 @@ def _lights_missing_geometry(scene: Scene, lit: list) -> list:
     for slot in local:
         L = slot.light
         where = f"light[{slot.index}]"
+        if view_of[slot.index].adds_nothing:
+            continue                                   # _lights_lost_in_view says why
         delta = P - view_of[slot.index].position     # light to vertex
         dist = np.linalg.norm(delta, axis=1)
         nearest = float(dist.min())

@@ -38,6 +38,9 @@ def _light_lines(scene: Scene) -> list:
     for i, v in enumerate(views):
         L, slot = v.light, v
         head = f"  light[{slot.index}] -> slot {i}: {L.type}"
+        if v.lost:
+            head += (f" (its {v.lost} is lost in view space: "
+                     f"{'ambient only' if not v.adds_nothing else 'adds nothing'})")
         cols = (f"diffuse {fmt_vec(L.diffuse)}, specular {fmt_vec(L.specular)}, ambient {fmt_vec(L.ambient)}")
         if L.type == "directional":
             out.append(f"{head}, direction {fmt_vec(views[i].direction)} (L = -direction), {cols}")

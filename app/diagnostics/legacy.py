@@ -83,7 +83,7 @@ def _light_losses(scene: Scene, draw: Draw) -> list:
     on_light = np.zeros(n, dtype=bool)
     for slot, v in zip(scene.enabled_lights, d3d.view_lights(scene.enabled_lights, scene.view)):
         L = v.light
-        if L.type == "directional":
+        if L.type == "directional" or v.adds_nothing:
             continue
         delta = P - v.position                 # light to vertex
         dist = np.linalg.norm(delta, axis=1)

@@ -33,7 +33,7 @@ The mapping, and the choices in it:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
@@ -95,8 +95,12 @@ def _floats(v) -> tuple:
 def gl_lights(scene: Scene) -> list:
     """The scene's enabled lights, in index order, as the GL lights a careful port sets."""
     out = []
-    for slot, v in enumerate(d3d.view_lights(scene.lights, scene.view)):
+    lit = [v for v in d3d.view_lights(scene.lights, scene.view) if not v.adds_nothing]
+    for slot, v in enumerate(lit):
         L = v.light
+        if v.lost:      # a directional light without direction: its ambient term only (L = 0)
+            L = replace(L, diffuse=(0.0,) * 4, specular=(0.0,) * 4, direction=(0.0, 0.0, 1.0))
+            v = d3d.to_view(L, np.identity(4), v.index)
         pos = np.append(v.position, 1.0) @ EYE_FLIP
         direction = np.append(v.direction, 0.0) @ EYE_FLIP
         if L.type == "directional":

@@ -65,7 +65,10 @@ def view_box(draw, world_view) -> Optional[tuple]:
 def reaches(light: d3d.ViewLight, box: Optional[tuple]) -> bool:
     """False only when `light` adds exactly zero everywhere in `box`: a point or spot light whose Range
     sphere misses the box (d > Range at every point), or a spot whose outer cone misses it (rho <=
-    cos(Phi/2) at every point). Directional lights always reach; so does everything without a box."""
+    cos(Phi/2) at every point), and a light that View left adding nothing (lost in view space).
+    Directional lights otherwise always reach; so does everything without a box."""
+    if light.adds_nothing:
+        return False
     if box is None or light.type == "directional":
         return True
     lo, hi = box
@@ -286,13 +289,13 @@ class VariantKey:
 def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = False) -> tuple:
     """(VariantKey, the lights it evaluates in slot order) of one draw. `scene_lights`: the enabled
     lights as ViewLights in slot order. No lights for pre-transformed or unlit vertices; for the uber
-    variant every enabled light; otherwise those that can reach the draw, with the clamps of the light
+    variant every enabled light that can add anything (not lost in view space); otherwise those that can reach the draw, with the clamps of the light
     loop left out where light_sums_bounded allows."""
     st = draw.render_state
     if draw.fvf.rhw or not st.lighting:
         lights = []
     elif uber:
-        lights = list(scene_lights)
+        lights = [v for v in scene_lights if not v.adds_nothing]
     else:
         box = view_box(draw, world_view)
         lights = lights_reaching(scene_lights, box)

@@ -35,7 +35,11 @@ class ViewLight:
 
 
 def view_lights(lights: Sequence, view: np.ndarray) -> list:
-    """The enabled lights of a scene (LightSlot or Light) in view space, in index order."""
+    """The enabled lights of a scene (LightSlot or Light) in view space, in index order. A light that View
+    takes out of float32 range is lit as D3D9 computes it (the spec's "Lights that leave float range in
+    view space"): a direction that becomes zero or overflows is L = 0, kept as a zero direction (a
+    directional light keeps its ambient term, a spot's rho = 0 is outside its cone); a point or spot
+    light whose position overflows is beyond any Range, so it is left out."""
     out = []
     view = np.asarray(view, dtype=np.float64)
     for item in lights:
@@ -44,9 +48,13 @@ def view_lights(lights: Sequence, view: np.ndarray) -> list:
                 continue
             item = item.light
         lt: Light = item
-        pos = np.append(np.asarray(lt.position, np.float64), 1.0) @ view
-        direction = np.append(np.asarray(lt.direction, np.float64), 0.0) @ view
-        direction = safe_normalize(direction[None, :3])[0]
+        with np.errstate(over="ignore", invalid="ignore"):
+            pos = np.append(np.asarray(lt.position, np.float64), 1.0) @ view
+            direction = np.append(np.asarray(lt.direction, np.float64), 0.0) @ view
+        if lt.type != "directional" and not np.all(np.abs(pos[:3]) <= d3d.FLT_MAX):
+            continue                     # beyond any Range: adds nothing
+        direction = direction[:3] if np.all(np.abs(direction[:3]) <= d3d.FLT_MAX) else np.zeros(3)
+        direction = safe_normalize(direction[None, :])[0]
         out.append(ViewLight(type=lt.type, diffuse=np.asarray(lt.diffuse, np.float64),
                              specular=np.asarray(lt.specular, np.float64),
                              ambient=np.asarray(lt.ambient, np.float64), position=pos[:3],

@@ -242,8 +242,7 @@ def as_float(x) -> float:
 
 def fits_f32(m) -> bool:
     """Every entry finite and representable as a 32-bit float (what the GPU receives)."""
-    m = np.asarray(m, dtype=np.float64)
-    return bool(np.all(np.isfinite(m)) and np.all(np.abs(m) <= d3d.FLT_MAX))
+    return d3d.fits_float32(m)
 
 
 def short(v) -> str:

@@ -69,7 +69,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
 
     state = parse_render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
     material = parse_material(r, r.table(data, "material", ""))
-    lights = _lights(r, r.array_of_tables(data, "light", ""), view)
+    lights = _lights(r, r.array_of_tables(data, "light", ""))
 
     heightfield = None
     if "heightfield" in data:
@@ -165,7 +165,7 @@ def parse_material(r: Reader, t: dict) -> Material:
                     power=r.number(t, "power", "material", 0.0))
 
 
-def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
+def _lights(r: Reader, tables: list) -> list:
     slots = {}
     for i, t in enumerate(tables):
         tb = f"light[{i}]"
@@ -182,24 +182,12 @@ def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
                                     "omit every field for D3D9's default light")
         else:
             light = parse_light(r, t, tb)
-        if enabled:
-            check_light_in_view(r, light, view, tb)
         slots[index] = LightSlot(index=index, enabled=enabled, light=light)
     enabled = [s for s in slots.values() if s.enabled]
     if len(enabled) > d3d.MAX_ACTIVE_LIGHTS:
         raise r.err(f"light[{len(tables) - 1}]", "enabled",
                     f"{len(enabled)} lights enabled; D3D9 hardware allows at most {d3d.MAX_ACTIVE_LIGHTS}")
     return sorted(slots.values(), key=lambda s: s.index)
-
-
-def check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> None:
-    """Lights go to the GPU in view space (moved by View) as float32: that must still be a light."""
-    v = d3d.to_view(light, view)
-    if light.type in ("point", "spot") and not fits_f32(v.position):
-        raise r.err(tb, "position", "overflows 32-bit floats once moved into view space by View")
-    if light.type in ("directional", "spot") and not (fits_f32(v.direction) and np.any(v.direction)):
-        raise r.err(tb, "direction", "has no direction left (zero or overflow) once moved into view "
-                                     "space by View")
 
 
 def parse_light(r: Reader, t: dict, tb: str) -> Light:

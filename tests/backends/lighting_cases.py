@@ -581,7 +581,47 @@ def perpixel_normal_interpolation():
          pixels=[byte(0.6), 0, 0, 255], mask=inside, channels=(0,))
 
 
-for build in (directional, lights_move_with_view, default_light, point_attenuation, specular_is_attenuated,
+def lights_lost_in_view():
+    # Lights that SetLight accepts but that View takes out of float range (the scene format's "Lights
+    # that leave float range in view space"): lit as D3D9 computes them, never an error, never a NaN.
+    # SWAP_ZW is a View that sends z to w and w to z: invertible as a 4x4 (so normals are carried: M is
+    # its own inverse-transpose, upper-left 3x3 diag(1, 1, 0)), but a direction along z, (0, 0, 1, 0),
+    # becomes (0, 0, 0, 1): nothing left of it in view space. A vertex at (x, y, 2) lands at
+    # P = (x, y, 1)/2. The control light shines along -x (L = +x in view space too).
+    swap_zw = [[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0], [0, 0, 1.0, 0]]
+    control = {"type": "directional", "diffuse": [0.5, 0.5, 0.5, 1.0], "direction": [-1.0, 0.0, 0.0]}
+    pts = points([[0.1, 0.2, 2.0], [-0.1, 0.3, 2.0], [0.2, -0.2, 2.0]],
+                 [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    # Directional without direction: L = 0, so N·L = 0 (no diffuse) and no specular (it needs N·L > 0),
+    # but Atten = 1 and its ambient adds: colour0 = Ca·La + Cd·(control's Ld·N·L) = 0.2 + 0.5·(1, 0, 1).
+    lost = {"type": "directional", "diffuse": [0.9, 0.9, 0.9, 1.0], "specular": [1.0, 1.0, 1.0, 1.0],
+            "ambient": [0.2, 0.2, 0.2, 1.0], "direction": [0.0, 0.0, 1.0]}
+    mat = {"diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [1.0, 1.0, 1.0, 1.0], "specular": [1.0, 1.0, 1.0, 1.0]}
+    case("directional-direction-lost-in-view",
+         scene(pts, [lost, control], mat, {"specularenable": True}, transform={"view": swap_zw}),
+         expect(0, [[0.7, 0.7, 0.7, 1], [0.2, 0.2, 0.2, 1], [0.7, 0.7, 0.7, 1]], [[0, 0, 0]] * 3))
+    # A spot without direction: rho = dot(-L, 0) = 0 <= cos(phi/2) (phi <= pi), so Spot = 0 and it adds
+    # nothing, not even its ambient (which would be 0.3·Atten here: the spot sits at (0, 0, 1) in view
+    # space, well inside its Range). Only the control's diffuse is left.
+    spot = {"type": "spot", "diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [0.3, 0.3, 0.3, 1.0],
+            "position": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0], "range": 100.0, "attenuation0": 1.0,
+            "theta": 1.0, "phi": 2.0}
+    case("spot-direction-lost-in-view", scene(pts, [spot, control], mat, transform={"view": swap_zw}),
+         expect(0, [[0.5, 0.5, 0.5, 1], [0, 0, 0, 1], [0.5, 0.5, 0.5, 1]]))
+    # View scales by 2: a light at x = 3e38 lands at 6e38, beyond float32 (FLT_MAX 3.4e38), so beyond
+    # any Range: it adds nothing, ambient included. Only Ca·Ga is left: 0x40/255 per channel, 64 as a byte.
+    scale2 = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 2.0, 0], [0, 0, 0, 1.0]]
+    far = {"diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [0.5, 0.5, 0.5, 1.0], "position": [3e38, 0.0, 0.0],
+           "range": 1000.0, "attenuation0": 1.0}
+    lights = [dict(far, type="point"), dict(far, type="spot", direction=[-1.0, 0.0, 0.0], theta=1.0, phi=2.0)]
+    ga = 0x40 / 255
+    for i, light in enumerate(lights):
+        case(f"{light['type']}-position-overflows-in-view",
+             scene(quad(FACE, z=0.25), [light], mat, {"ambient": 0xFF404040}, transform={"view": scale2}),
+             expect(0, [[ga, ga, ga, 1.0]] * 4), pixels=[64, 64, 64, 255])
+
+
+for build in (lights_lost_in_view, directional, lights_move_with_view, default_light, point_attenuation, specular_is_attenuated,
               range_hard_cut, spot_cone, spot_theta_equal_phi, eight_lights, material_equation, no_lights,
               default_material, half_grey_rounds_up, lights_sum_before_saturating, material_sources, lighting_off,
               specularenable, specular_models, localviewer, power_zero, normalizenormals, no_normal,

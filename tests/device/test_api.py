@@ -28,7 +28,7 @@ D3D9TYPES = {
     "D3DFVF_SPECULAR": 0x080, "D3DCLEAR_TARGET": 1, "D3DCLEAR_ZBUFFER": 2,
     "D3DERR_INVALIDCALL": 0x8876086C, "TRUE": 1, "FALSE": 0,
 }
-NAMES = {"Device", "D3DLIGHT9", "D3DMATERIAL9", "D3DError", "vertex_array", "D3DXMatrixIdentity",
+NAMES = {"Device", "D3D9Warning", "D3DLIGHT9", "D3DMATERIAL9", "D3DError", "vertex_array", "D3DXMatrixIdentity",
          "D3DXMatrixTranslation", "D3DXMatrixScaling", "D3DXMatrixRotationX", "D3DXMatrixRotationY",
          "D3DXMatrixRotationZ", "D3DXMatrixLookAtLH", "D3DXMatrixPerspectiveFovLH", "D3DSHADE_PERPIXEL_EXT",
          "D3DRS_SPECULARMODEL_EXT", "D3DSPECULAR_HALFWAY_EXT", "D3DSPECULAR_REFLECT_EXT"}

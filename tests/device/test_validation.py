@@ -99,18 +99,23 @@ def scaled_world_and_view(scale):
 DRAW_CASES = [
     ("stride_smaller_than_the_vertex", dp(stride=24), "DrawPrimitiveUP: stride: must be the FVF's vertex size, 28"),
     ("stride_larger_than_the_vertex", dip(stride=32), "DrawIndexedPrimitiveUP: stride: "),
-    ("too_few_vertices_list", dp(primitive_count=2), "DrawPrimitiveUP: vertex_data: holds 3 vertices"),
+    # a wrong primitive_count is named, with its arithmetic (bug: the message blamed vertex_data/index_data
+    # and said only "the draw reads 6", leaving the student to guess which argument was wrong)
+    ("too_few_vertices_list", dp(primitive_count=2), "DrawPrimitiveUP: primitive_count: 2 triangles of a "
+     "trianglelist read 6 vertices; vertex_data holds 3 vertices of 28 bytes"),
     ("too_few_vertices_strip", dp(primitive_count=3, vertices=triangle(4), kind=d3d9.D3DPT_TRIANGLESTRIP),
-     "DrawPrimitiveUP: vertex_data: holds 4 vertices of 28 bytes; the draw reads 5"),
+     "DrawPrimitiveUP: primitive_count: 3 triangles of a trianglestrip read 5 vertices; vertex_data holds 4 "
+     "vertices of 28 bytes"),
     ("too_few_indices", dip(primitive_count=2),
-     "DrawIndexedPrimitiveUP: index_data: holds 3 indices; the draw reads 6"),
+     "DrawIndexedPrimitiveUP: primitive_count: 2 triangles of a trianglelist read 6 indices; index_data holds 3"),
     ("index_past_num_vertices", dip(indices=(0, 1, 3)),
      "DrawIndexedPrimitiveUP: index_data: index_data[2] = 3 is outside [min_vertex_index, min_vertex_index + "
      "num_vertices) = [0, 3)"),
     ("index_below_min_vertex_index", dip(indices=(0, 1, 2), min_index=1, num=2),
      "DrawIndexedPrimitiveUP: index_data: index_data[0] = 0 is outside"),
     ("vertices_short_of_min_plus_num", dip(indices=(1, 2, 3), min_index=1, num=3),
-     "DrawIndexedPrimitiveUP: vertex_data: holds 3 vertices of 28 bytes; the draw reads 4"),
+     "DrawIndexedPrimitiveUP: vertex_data: vertex_data holds 3 vertices of 28 bytes; min_vertex_index + "
+     "num_vertices = 4"),
     ("index32", dip(fmt=102), "DrawIndexedPrimitiveUP: index_format: must be D3DFMT_INDEX16 (101)"),
     ("line_list_is_not_modelled", dp(kind=2), "DrawPrimitiveUP: type: "),
     ("zero_primitives", dp(primitive_count=0), "DrawPrimitiveUP: primitive_count: "),
@@ -199,8 +204,6 @@ CASES = [
     ("indexed_draw_outside_scene", None, dip(), "DrawIndexedPrimitiveUP: outside BeginScene/EndScene"),
     ("world_view_overflows_float32", scaled_world_and_view(1e30), in_scene(dp()),
      "DrawPrimitiveUP: D3DTS_WORLD·D3DTS_VIEW: World·View overflows 32-bit floats"),
-    ("light_lost_in_view_space", scaled_world_and_view(1e-300), in_scene(dp()),
-     "DrawPrimitiveUP: light 0.Direction: has no direction left"),
     *[(name, None, in_scene(draw), message) for name, draw, message in DRAW_CASES],
 ]
 

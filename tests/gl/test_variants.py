@@ -319,3 +319,29 @@ def test_light_calls_take_the_enabled_lights_by_type_then_index():
     # slots by type (directional, point, spot), each type in index order: light[2] (directional) first
     assert key.defines()["LIGHT_CALLS"] == ("directional_light(LIGHT0, P, N, E, s); point_light(LIGHT1, P, N, E, s); "
                                             "spot_light(LIGHT2, P, N, E, s);")
+
+
+@pytest.mark.parametrize("uber", (False, True), ids=("specialised", "uber"))
+def test_lights_lost_in_view_space_never_reach_the_shader(uber):
+    """A point light that View (scale 2) moves to x = 6e38, past FLT_MAX: it adds nothing, so no draw
+    evaluates it and no inf reaches the Lights block (bug: the uber variant took every enabled light,
+    and float32(6e38) = inf went to the GPU). A spot whose direction View zeroes is left out the same
+    way; a directional one without direction keeps its slot (its ambient term) with direction 0."""
+    from app.d3d import view_lights
+    from app.gl.renderer import lights_block
+    from app.gl.variants import draw_variant, slot_order
+    data = {"transform": {"view": [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0.0, 0], [0, 0, 0, 1.0]]},
+            "light": [{"type": "point", "position": [3e38, 0, 0], "range": 10.0, "attenuation0": 1.0},
+                      {"type": "spot", "position": [0, 0, 0], "direction": [0, 0, 1.0], "range": 10.0,
+                       "attenuation0": 1.0, "theta": 0.5, "phi": 1.0},
+                      {"type": "directional", "direction": [0, 0, 1.0], "ambient": [0.5, 0.5, 0.5, 1]}],
+            "draw": [{"fvf": "xyz|normal", "positions": [[0, 0, 0.5]] * 3, "normals": [[0, 0, -1.0]] * 3}]}
+    scene = parse_scene(data, "lost.toml")
+    draw = scene.items[0]
+    key, lights = draw_variant(slot_order(view_lights(scene.lights, scene.view)), draw, draw.world @ scene.view,
+                               scene.material, uber)
+    assert [(v.index, v.type) for v in lights] == [(2, "directional")]
+    assert not np.any(lights[0].direction)
+    with np.errstate(over="raise"):
+        block = np.frombuffer(lights_block(lights), np.float32)
+    assert np.all(np.isfinite(block))

@@ -121,12 +121,6 @@ CASES = [
      "range", "<="),
     ("light-range-over-flt-max", mutate(BASE, (L0 + ("range",), 1e39)), "light[0]", "range", "32-bit"),
     ("spot-theta-negative", mutate(BASE, (("light",), [{**SPOT, "theta": -0.1}])), "light[0]", "theta", ">= 0"),
-    # lights reach the GPU in view space: moved by View they must still fit float32 and point somewhere
-    ("light-position-overflows-in-view", mutate(BASE, (("transform", "view"), [[2.0, 0, 0, 0], [0, 2.0, 0, 0],
-     [0, 0, 2.0, 0], [0, 0, 0, 1.0]]), (L0 + ("position",), [3e38, 0.0, 0.0])), "light[0]", "position",
-     "view space"),
-    ("spot-direction-vanishes-in-view", mutate(BASE, (("transform", "view"), [[1.0, 0, 0, 0], [0, 1.0, 0, 0],
-     [0, 0, 0.0, 0], [0, 0, 0, 1.0]]), (("light",), [SPOT])), "light[0]", "direction", "view space"),
     ("spot-phi-below-theta", mutate(BASE, (("light",), [{**SPOT, "theta": 0.8, "phi": 0.7}])), "light[0]", "phi",
      ">= theta"),
     ("spot-phi-over-pi", mutate(BASE, (("light",), [{**SPOT, "phi": math.pi + 1e-6}])), "light[0]", "phi",
