@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..files import shown
 from .common import (add_context_args, add_path_arg, add_size_args, check_output_file, check_reference_memory,
-                     open_renderer, scene_inputs, sized, write_output_png)
+                     open_renderer, scene_inputs, sized, warn, write_output_png)
 
 
 def register(subparsers) -> None:
@@ -19,6 +19,7 @@ def register(subparsers) -> None:
     r.add_argument("scene", help="scene file (.toml)")
     r.add_argument("-o", "--output", required=True, help="output PNG")
     add_size_args(r)
+    r.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     r.set_defaults(func=cmd_reference)
 
     c = subparsers.add_parser("check", help="check the GL renderer against the NumPy reference",
@@ -45,6 +46,7 @@ def cmd_reference(args) -> int:
     target = check_output_file(out, scene_inputs(scene))
     draws = frame_draws(scene)
     check_reference_memory(scene, draws)
+    warn(scene, args, draws)
     t0 = time.perf_counter()
     img, _ = render(scene, draws)
     ms = (time.perf_counter() - t0) * 1e3

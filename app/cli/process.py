@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import d3d
 from ..files import shown
-from .common import add_context_args, add_size_args, open_context, sized
+from .common import add_context_args, add_size_args, open_context, sized, warn
 
 TABLE_ROWS = 20            # vertices shown per draw without --json; the rest are counted
 
@@ -23,6 +23,7 @@ def register(subparsers) -> None:
                     f"Without --json a table, {TABLE_ROWS} vertices per draw.")
     p.add_argument("scene", help="scene file (.toml)")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object (scene-format.md)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     add_size_args(p)
     add_context_args(p)
     p.set_defaults(func=cmd_process)
@@ -51,11 +52,13 @@ def cmd_process(args) -> int:
     from ..scene import frame_draws, load_scene
 
     scene = sized(load_scene(args.scene), args)
+    draws = frame_draws(scene)
+    warn(scene, args, draws)
     ctx = open_context(args)
     try:
         renderer = Renderer(ctx)
         w, h = scene.target.width, scene.target.height
-        out = [records(d, *renderer.process_vertices(scene, d), w, h) for d in frame_draws(scene)]
+        out = [records(d, *renderer.process_vertices(scene, d), w, h) for d in draws]
         renderer.release()
     finally:
         ctx.release()

@@ -58,3 +58,45 @@ def test_shots_refuses_two_scenes_with_one_output(cli, tmp_path):
     rc, _, err = cli("shots", tmp_path / "a" / "x.toml", tmp_path / "b" / "x.toml", "-o", tmp_path / "out")
     assert rc == 2 and "would overwrite the output of" in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()        # refused before anything, the folder included
+
+
+LOST_LIGHT = """
+[target]
+width = 8
+height = 8
+clear = 0xFF303848
+[transform]             # z to w and w to z: the light's direction (0, 0, 1) has nothing left in view space
+view = [[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0], [0, 0, 1.0, 0]]
+[render_state]
+cullmode = "none"
+[material]
+diffuse = [1.0, 1.0, 1.0, 1.0]
+ambient = [1.0, 1.0, 1.0, 1.0]
+[[light]]
+type = "directional"
+diffuse = [0.9, 0.9, 0.9, 1.0]
+ambient = [0.25098039215686274, 0.25098039215686274, 0.25098039215686274, 1.0]
+direction = [0.0, 0.0, 1.0]
+[[draw]]
+fvf = "xyz|normal"
+positions = [[-4.0, -4.0, 2.0], [-4.0, 12.0, 2.0], [12.0, -4.0, 2.0]]
+normals = [[0.0, 0.0, -1.0], [0.0, 0.0, -1.0], [0.0, 0.0, -1.0]]
+"""
+
+
+def test_a_light_that_view_turns_degenerate_renders_with_a_warning(cli, tmp_path):
+    """Bug caught: the loader refused the file ("has no direction left") that the device accepted call by
+    call, so a saved frame could not be rendered. D3D9 lights it with L = 0: its ambient only, 0x40 = 64
+    (its diffuse 0.9 would add 230), in render, reference and process alike."""
+    scene = tmp_path / "lost.toml"
+    scene.write_text(LOST_LIGHT)
+    for command in ("render", "reference"):
+        out = tmp_path / f"{command}.png"
+        rc, _, err = cli(command, scene, "-o", out, *(("--backend", "egl") if command == "render" else ()))
+        assert rc == 0, err
+        assert "light[0]: the directional light's direction (0, 0, 1) becomes zero or overflows" in err, err
+        with Image.open(out) as im:
+            assert tuple(np.asarray(im)[4, 4]) == (64, 64, 64, 255), command
+    rc, out, err = cli("process", scene, "--json", "--backend", "egl")
+    assert rc == 0, err
+    assert {v["diffuse"] for v in __import__("json").loads(out)["draws"][0]["vertices"]} == {"0xFF404040"}
