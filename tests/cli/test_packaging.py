@@ -43,13 +43,19 @@ def test_pyproject_dependencies_are_requirements_txt():
                                             "test extra")
 
 
+ALIAS = "d3d9gl"                                  # app/d3d9gl, installed as the top-level package d3d9gl
+
+
 def test_every_package_is_shipped_with_its_data():
     tool = PYPROJECT["tool"]["setuptools"]
     code = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "app").rglob("__init__.py")}
+    code = {ALIAS if c == f"app.{ALIAS}" else c for c in code}
     data = set(tool["package-dir"])
     assert set(tool["packages"]) == code | data, "list every package of app/ in pyproject.toml"
+    assert tool["package-dir"][ALIAS] == f"app/{ALIAS}"
     for package, folder in tool["package-dir"].items():
-        assert (ROOT / folder).is_dir() and package in PYPROJECT["tool"]["setuptools"]["package-data"]
+        assert (ROOT / folder).is_dir()
+        assert package == ALIAS or package in PYPROJECT["tool"]["setuptools"]["package-data"]
     assert PYPROJECT["project"]["scripts"]["d3d9gl"] == "app.cli:main"
 
 
@@ -126,6 +132,49 @@ def test_installed_d3d9gl_renders_like_the_checkout(installed):
     a, b = read_png(work / "installed.png"), read_png(work / "checkout.png")
     assert a.shape == (480, 640, 4) and (a == b).all()
     assert len(set(map(tuple, a[::16, ::16, :3].reshape(-1, 3)))) > 50     # a lit terrain, not a cleared frame
+
+
+DEVICE_PROGRAM = """
+import numpy as np
+import app.device
+import d3d9gl
+import d3d9gl.device as d3d9
+from d3d9gl.device import *
+
+assert d3d9 is app.device and d3d9.D3DError is app.device.D3DError and D3DLIGHT9 is app.device.D3DLIGHT9
+assert d3d9gl.device is d3d9 and app.device.__spec__.name == "app.device"
+with Device(8, 8, device="software") as device:
+    device.SetRenderState(D3DRS_LIGHTING, FALSE)
+    device.SetRenderState(D3DRS_CULLMODE, D3DCULL_NONE)
+    device.SetFVF(D3DFVF_XYZ | D3DFVF_DIFFUSE)
+    v = vertex_array(D3DFVF_XYZ | D3DFVF_DIFFUSE, 3)
+    v["position"] = [(-1, -1, 0.5), (-1, 3, 0.5), (3, -1, 0.5)]
+    v["diffuse"] = 0xFF204080
+    device.Clear(0, None, D3DCLEAR_TARGET | D3DCLEAR_ZBUFFER, 0xFF000000, 1.0, 0)
+    device.BeginScene()
+    device.DrawPrimitiveUP(D3DPT_TRIANGLELIST, 1, v, v.itemsize)
+    device.EndScene()
+    image = device.Present()
+    try:
+        device.SetLight(0, D3DLIGHT9())
+    except d3d9gl.device.D3DError as e:
+        caught = type(e) is app.device.structs.D3DError
+print(image[4, 4].tolist(), caught, d3d9gl.__version__)
+"""
+
+
+def test_installed_d3d9gl_device_imports_and_draws_from_outside_the_checkout(installed):
+    """`import d3d9gl.device` in a student's own script (bug: only `app` was importable, and only with
+    PYTHONPATH in the checkout). d3d9gl.X must be app.X itself, or D3DError would be two classes and an
+    `except` of the one would miss the other."""
+    venv, work = installed
+    (work / "my_lab.py").write_text(DEVICE_PROGRAM)
+    p = subprocess.run([str(venv / "bin" / "python"), "my_lab.py"], cwd=work, env=_clean_env(),
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    version = subprocess.run([sys.executable, "-c", "import app; print(app.__version__)"], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout.strip()
+    assert p.stdout == f"[32, 64, 128, 255] True {version}\n"
 
 
 def test_installed_d3d9gl_names_itself_in_help_and_errors(installed):
