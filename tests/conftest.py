@@ -1,5 +1,5 @@
 """Shared fixtures: one GL context per session, the three backends, golden-image checks
-(--update-goldens rewrites), and a private Xvfb display for the window tests."""
+(--update-goldens rewrites), a private Xvfb display for the window tests, and `d3d9gl_path`."""
 from __future__ import annotations
 
 import os
@@ -14,6 +14,17 @@ import pytest
 def pytest_addoption(parser):
     parser.addoption("--update-goldens", action="store_true", default=False,
                      help="rewrite assets/golden/*.png from the current renderer instead of comparing")
+
+
+@pytest.fixture(scope="session")
+def d3d9gl_path(tmp_path_factory):
+    """A folder that makes `import d3d9gl` work from the checkout as `pip install .` does: d3d9gl in it
+    is app/d3d9gl (a symlink), the top-level alias package whose d3d9gl.X is app.X. Put it on sys.path
+    or PYTHONPATH (with the checkout) to run a program written for the installed package."""
+    from app.resources import ROOT
+    folder = tmp_path_factory.mktemp("d3d9gl-path")
+    (folder / "d3d9gl").symlink_to(ROOT / "app" / "d3d9gl", target_is_directory=True)
+    return folder
 
 
 @pytest.fixture(scope="session")

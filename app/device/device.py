@@ -11,7 +11,9 @@ save_scene() give the last frame as one scene file, which holds one of each.
 from __future__ import annotations
 
 import ctypes
+import signal
 import sys
+import threading
 import warnings
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -40,6 +42,14 @@ MAX_DWORD = 0xFFFFFFFF
 GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601
 
 _windows_open = 0                  # glfw is terminated when the last window closes
+INTERRUPTED = "error: interrupted (Ctrl+C)"  # what Ctrl+C prints while a window is open, as the CLI does
+
+
+def _on_sigint(signum, frame):
+    """Ctrl+C while a window device is open: one line and exit 130, as `python -m app` ends, instead of
+    a traceback from wherever the program was (`with Device(...)` and every `finally` still run)."""
+    print(INTERRUPTED, file=sys.stderr, flush=True)
+    raise SystemExit(130)
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,7 +145,9 @@ def _reads(primitive: str, primitive_count: int, what: str) -> str:
 class Device:
     """IDirect3DDevice9's fixed-function pipeline: the calls of the lecture, D3D9's names and argument
     order, D3D9's default state. `window=True` shows each presented frame in a glfw window (`window`,
-    for callbacks); `closed` says when the user has closed it (or close() was called). `ctx` is the
+    for callbacks; Esc closes it until a program sets its own key callback, and Ctrl+C ends the program
+    with one line, exit 130, unless it has its own SIGINT handler); `closed` says when the user has
+    closed it (or close() was called). `ctx` is the
     moderngl context, for tools that read the screen."""
 
     def __init__(self, width: int = 640, height: int = 480, *, window: bool = False, backend: str = "auto",
@@ -177,6 +189,14 @@ class Device:
                 glfw.terminate()
             raise ContextError(f"no window: {e}") from None
         _windows_open += 1
+        def on_key(win, key, scancode, action, mods):      # Esc closes it, as it quits the lab
+            if key == glfw.KEY_ESCAPE and action == glfw.PRESS:
+                glfw.set_window_should_close(win, True)
+        glfw.set_key_callback(window, on_key)
+        self._sigint = None
+        if threading.current_thread() is threading.main_thread() \
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._sigint = signal.signal(signal.SIGINT, _on_sigint)   # a program's own handler stays
         self._bind_framebuffer = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(
             gl_proc_address(ctx, "glBindFramebuffer"))
         self._blit_framebuffer = ctypes.CFUNCTYPE(None, *[ctypes.c_int] * 8, ctypes.c_uint, ctypes.c_uint)(
@@ -562,6 +582,8 @@ class Device:
             glfw.destroy_window(self.window)
             self.window = None
             _windows_open -= 1
+            if self._sigint is not None and signal.getsignal(signal.SIGINT) is _on_sigint:
+                signal.signal(signal.SIGINT, self._sigint)
             if _windows_open == 0:
                 glfw.terminate()
         else:

@@ -130,8 +130,10 @@ def test_save_scene_refuses_a_folder_and_leaves_nothing_behind(tmp_path):
     assert load_scene(tmp_path / "empty.toml").items == ()
 
 
-def test_readme_example_runs_and_its_saved_scene_gives_its_pixels(renderer, tmp_path, monkeypatch):
-    """The first example of README's "The device API" section, run as written."""
+def test_readme_example_runs_and_its_saved_scene_gives_its_pixels(renderer, tmp_path, monkeypatch, d3d9gl_path):
+    """The first example of README's "The device API" section, run as written (it imports d3d9gl.device,
+    the installed name: d3d9gl_path provides it)."""
+    monkeypatch.syspath_prepend(str(d3d9gl_path))
     import re
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     section = text[text.index("## The device API"):text.index("## How D3D9 maps onto GL")]

@@ -67,3 +67,36 @@ def test_window_device_shows_and_returns_the_frame_and_reports_closing(xvfb):
     got = json.loads(r.stdout.strip().splitlines()[-1])
     assert got == {"equal": True, "upright": True, "not_blank": True, "polls": 2, "shown": 2, "open_before": False,
                    "closed_after": True, "still_renders": True, "closed": True}, got
+
+
+KEYS = r"""
+import signal, sys
+import glfw
+import app.device as d3d9
+
+with d3d9.Device(32, 24, window=True, title="keys") as device:
+    device.Present()
+    on_key = glfw.set_key_callback(device.window, None)       # the device's own: glfw hands it back
+    glfw.set_key_callback(device.window, on_key)
+    on_key(device.window, glfw.KEY_A, 0, glfw.PRESS, 0)
+    device.Present()
+    print("after A:", device.closed)
+    on_key(device.window, glfw.KEY_ESCAPE, 0, glfw.PRESS, 0)    # what pressing Esc sends
+    device.Present()
+    print("after Esc:", device.closed)
+    frames = 0
+    while True:                                                # a loop that never looks at `closed`
+        device.Present()
+        frames += 1
+        if frames == 3:
+            signal.raise_signal(signal.SIGINT)                 # Ctrl+C
+    print("not reached")
+"""
+
+
+def test_esc_closes_a_window_device_and_ctrl_c_ends_it_with_one_line(xvfb):
+    """Bugs caught: Esc did nothing in a device window (the lab quits on it), and Ctrl+C in a student's
+    loop printed a traceback from inside Present() instead of the CLI's one line and exit 130."""
+    r = subprocess.run([sys.executable, "-c", KEYS], env=xvfb, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.stdout == "after A: False\nafter Esc: True\n", r.stdout + r.stderr
+    assert (r.returncode, r.stderr) == (130, "error: interrupted (Ctrl+C)\n")
