@@ -116,6 +116,19 @@ def check_output(path, inputs=()) -> Path:
     return Path(os.path.realpath(path))
 
 
+def check_output_folder(path, for_file=None) -> None:
+    """Refuse, before any work, an output folder that does not exist, is not a folder or cannot be
+    written, naming the output (`for_file`) rather than a temporary file that would fail in it."""
+    path = Path(path)
+    who = shown(for_file if for_file is not None else path)
+    if not path.exists():
+        raise PathError(f"{who}: output folder {shown(path)} does not exist")
+    if not path.is_dir():
+        raise PathError(f"{who}: {shown(path)} is not a folder")
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise PathError(f"{who}: output folder {shown(path)} is not writable")
+
+
 def matching_input(path, inputs):
     """The first of `inputs` that is the same file as `path` (after symlinks, `..` and hard links)."""
     for inp in inputs:
@@ -181,6 +194,15 @@ def write_png(path, rgba: np.ndarray) -> Path:
 
 # The image formats write_image knows, by file suffix (lower case): suffix -> Pillow format.
 IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG"}
+
+
+def check_image_name(path, option: str = "-o") -> None:
+    """Refuse, before any work, an image output whose name promises a format we do not write (a .jpg
+    must hold JPEG bytes, never PNG ones): one line naming the option, the name and what is allowed."""
+    suffix = Path(path).suffix
+    if suffix.lower() not in IMAGE_FORMATS:
+        raise PathError(f"{option} {shown(path)}: cannot write a {suffix or 'suffix-less'} image; the name must "
+                        f"end in {', '.join(IMAGE_FORMATS)} (PNG as `render` writes it, or RGB JPEG)")
 
 
 def write_image(path, rgba: np.ndarray) -> Path:

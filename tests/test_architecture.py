@@ -13,7 +13,7 @@ APP = ROOT / "app"
 
 # Pipeline stages, lowest first. A module may import its own stage and any lower one; stages of the
 # same rank are siblings and may not import each other (the reference checks GL, so it must not use it).
-RANK = {"files": 0, "resources": 0, "d3d": 1, "scene": 2, "gl": 3, "reference": 3, "compare": 4,
+RANK = {"files": 0, "resources": 0, "args": 0, "d3d": 1, "scene": 2, "gl": 3, "reference": 3, "compare": 4,
         "diagnostics": 4, "bench": 5, "lab": 5, "device": 5, "cli": 6, "exercises": 6, "__main__": 7,
         "d3d9gl": 8,     # the public import name: d3d9gl.X is app.X, whatever X is
         "__init__": 0}   # app/__init__.py holds only the version

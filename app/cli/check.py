@@ -7,8 +7,8 @@ import time
 from pathlib import Path
 
 from ..files import shown
-from .common import (add_context_args, add_path_arg, add_size_args, check_output_file, check_reference_memory,
-                     open_renderer, scene_inputs, sized, warn, write_output_png)
+from .common import (check_image_name, add_context_args, add_path_arg, add_size_args, check_output_file, check_reference_memory,
+                     open_renderer, scene_inputs, sized, warn, write_output_image)
 
 
 def register(subparsers) -> None:
@@ -17,7 +17,8 @@ def register(subparsers) -> None:
                                           "lighting from the spec, llvmpipe's rasterization) to an 8-bit "
                                           "RGBA PNG, written atomically.")
     r.add_argument("scene", help="scene file (.toml)")
-    r.add_argument("-o", "--output", required=True, help="output PNG")
+    r.add_argument("-o", "--output", required=True,
+                   help="output image: .png (8-bit RGBA, top row first) or .jpg/.jpeg (RGB JPEG)")
     add_size_args(r)
     r.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     r.set_defaults(func=cmd_reference)
@@ -42,6 +43,7 @@ def cmd_reference(args) -> int:
     from ..scene import frame_draws, load_scene
 
     out = Path(args.output)
+    check_image_name(out)
     scene = sized(load_scene(args.scene), args)
     target = check_output_file(out, scene_inputs(scene))
     draws = frame_draws(scene)
@@ -50,7 +52,7 @@ def cmd_reference(args) -> int:
     t0 = time.perf_counter()
     img, _ = render(scene, draws)
     ms = (time.perf_counter() - t0) * 1e3
-    write_output_png(target, img)
+    write_output_image(target, img)
     print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]}, reference {ms:.1f} ms)")
     return 0
 

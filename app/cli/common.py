@@ -6,10 +6,10 @@ point one way.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
+from ..args import device_arg, int_arg, positive_int  # noqa: F401  (the commands' argument types, shared with the exercises)
 from ..files import shown
 
 
@@ -56,33 +56,11 @@ def open_renderer(args):
         raise
 
 
-def device_arg(text: str) -> str:
-    """--device: auto, software or a non-negative EGL device index."""
-    if text in ("auto", "software") or (text.isdigit() and len(text) < 6):
-        return text
-    raise argparse.ArgumentTypeError(f"must be auto, software or a device index, got {text!r}")
-
-
 def add_size_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--width", type=positive_int, help="override [target] width")
     p.add_argument("--height", type=positive_int, help="override [target] height")
 
 
-def int_arg(lo: int, hi: int = None):
-    """An argparse type: an integer in lo..hi, with a message that says so."""
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-        if v < lo or (hi is not None and v > hi):
-            raise argparse.ArgumentTypeError(f"must be in {lo}..{hi}, got {v}" if hi is not None
-                                             else f"must be >= {lo}, got {v}")
-        return v
-    return parse
-
-
-positive_int = int_arg(1, 16384)   # image sizes
 
 
 def sized(scene, args):
@@ -116,11 +94,23 @@ def scene_inputs(scene) -> list:
     return [scene.path] + ([hf.image] if hf is not None and hf.image is not None else [])
 
 
-def write_output_png(path: Path, img) -> None:
-    """write_png, with a failure named after the output (not its temporary file)."""
-    from ..files import PathError, write_png
+def check_image_name(path: Path, option: str = "-o") -> None:
+    """Refuse, before any work, an image output that is a folder or not a regular file (what is there
+    says most), then one whose suffix is not a format we write (files.IMAGE_FORMATS)."""
+    from ..files import PathError, check_image_name as check, check_output
     try:
-        write_png(path, img)
+        check_output(path)
+        check(path, option)
+    except PathError as e:
+        raise UsageError(str(e)) from None
+
+
+def write_output_image(path: Path, img) -> None:
+    """write_image (PNG or JPEG, as the suffix says), with a failure named after the output (not its
+    temporary file)."""
+    from ..files import PathError, write_image
+    try:
+        write_image(path, img)
     except PathError as e:
         raise UsageError(str(e)) from None
     except OSError as e:
@@ -129,13 +119,11 @@ def write_output_png(path: Path, img) -> None:
 
 def check_output_dir(path: Path, for_file: Path = None) -> None:
     """Refuse early (before any rendering) an output folder that cannot be written."""
-    who = shown(for_file or path)
-    if not path.exists():
-        raise UsageError(f"{who}: output folder {shown(path)} does not exist")
-    if not path.is_dir():
-        raise UsageError(f"{who}: {shown(path)} is not a folder")
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f"{who}: output folder {shown(path)} is not writable")
+    from ..files import PathError, check_output_folder
+    try:
+        check_output_folder(path, for_file)
+    except PathError as e:
+        raise UsageError(str(e)) from None
 
 
 def available_memory() -> int:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from ..compare.diff import compare, diff_image, same_depth
-from ..files import PathError, check_output, read_image, shown, write_png
+from ..files import PathError, check_image_name, check_output, check_output_folder, read_image, shown, write_image
 from .common import int_arg
 
 
@@ -35,6 +36,8 @@ def run_diff(args) -> int:
         if args.output:
             try:
                 target = check_output(args.output, (args.a, args.b))
+                check_image_name(args.output)
+                check_output_folder(Path(args.output).parent, args.output)
             except PathError as ex:
                 raise _InputError(str(ex)) from None
         a, b = _load(args.a), _load(args.b)
@@ -45,13 +48,15 @@ def run_diff(args) -> int:
         result = compare(a, b, args.max_diff)
         if target is not None:
             try:
-                write_png(target, diff_image(a, b))
+                write_image(target, diff_image(a, b))
             except OSError as ex:
                 raise _InputError(f"{shown(args.output)}: cannot write diff image ({ex.strerror or ex})") from None
     except _InputError as ex:
         print(f"error: {ex}", file=sys.stderr)
         return 2
     print(result.summary() + (f" ({note})" if note else ""))
+    if target is not None:
+        print(f"heat map -> {shown(args.output)} ({a.shape[1]}x{a.shape[0]})")
     return 0 if result.matches(args.max_pixels) else 1
 
 
@@ -69,6 +74,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                         "images' levels (0..255; 0..65535 when both are 16-bit; default 0)")
     p.add_argument("--max-pixels", type=int_arg(0), default=0, metavar="M",
                    help="how many pixels may differ by more than N (default 0)")
-    p.add_argument("-o", "--output", metavar="DIFF.png", help="write a heat-map diff image here")
+    p.add_argument("-o", "--output", metavar="DIFF.png",
+                   help="write a heat-map diff image here (.png, or .jpg/.jpeg as RGB JPEG)")
     p.set_defaults(func=run_diff)
     return p

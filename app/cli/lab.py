@@ -3,10 +3,9 @@ from __future__ import annotations
 
 import argparse
 
-from ..files import IMAGE_FORMATS
 from ..lab.keys import key_help
 from ..lab.state import DEFAULT_SCENE
-from .common import (UsageError, check_output_dir, check_output_file, int_arg, positive_int, scene_inputs,
+from .common import (check_image_name, check_output_dir, check_output_file, int_arg, positive_int, scene_inputs,
                      warn)
 
 
@@ -41,9 +40,8 @@ def cmd_lab(args) -> int:
     from ..scene import load_scene
 
     shot = Path(args.screenshot) if args.screenshot else None
-    if shot is not None and shot.suffix.lower() not in IMAGE_FORMATS:
-        raise UsageError(f"--screenshot {shot}: cannot write a {shot.suffix or 'suffix-less'} image; "
-                         f"the name must end in {', '.join(IMAGE_FORMATS)}")
+    if shot is not None:
+        check_image_name(shot, "--screenshot")
     scene = load_scene(args.scene)
     if shot is not None:
         shot = check_output_file(shot, scene_inputs(scene))   # never the scene or its height map

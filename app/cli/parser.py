@@ -11,17 +11,11 @@ import os
 import sys
 
 from .. import __version__
+from ..args import Parser
 from . import bench, check, diff, explain, glsl, lab, process, render
 from .common import UsageError
 
 COMMANDS = (render, check, process, glsl, diff, explain, lab, bench)   # the order of --help
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit 2), like every other error of this tool."""
-
-    def error(self, message):
-        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -7,15 +7,16 @@ from pathlib import Path
 
 from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
-from .common import (UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
-                     make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_png)
+from .common import (check_image_name, UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
+                     make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_image)
 
 
 def register(sub) -> None:
     r = sub.add_parser("render", help="render one scene to a PNG", description="Render one scene file "
                        "headless to an 8-bit RGBA PNG (top row first), written atomically.")
     r.add_argument("scene", help="scene file (.toml)")
-    r.add_argument("-o", "--output", required=True, help="output PNG")
+    r.add_argument("-o", "--output", required=True,
+                   help="output image: .png (8-bit RGBA, top row first) or .jpg/.jpeg (RGB JPEG)")
     add_context_args(r)
     add_path_arg(r)
     add_size_args(r)
@@ -41,13 +42,14 @@ def cmd_render(args) -> int:
     from ..scene import frame_draws, load_scene
 
     out = Path(args.output)
+    check_image_name(out)
     scene = sized(load_scene(args.scene), args)
     target = check_output_file(out, scene_inputs(scene))
     draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
     warn(scene, args, draws)
     _, renderer = open_renderer(args)
     img = renderer.render(scene, upload=args.upload, draws=draws)
-    write_output_png(target, img)
+    write_output_image(target, img)
     print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]})")
     return 0
 

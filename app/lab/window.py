@@ -147,6 +147,26 @@ def connect(window, state: LabState, news=print) -> None:
     glfw.set_scroll_callback(window, lambda win, x, y: state.on_scroll(y))
 
 
+class TitleClock:
+    """The window title as the lab shows it: the state's summary and the frames per second, measured
+    over half-second spans (the lab and the device API's exercises share it)."""
+
+    def __init__(self, window):
+        self.window, self.title, self.fps = window, None, None
+        self.frames, self.since = 0, time.perf_counter()
+
+    def frame_done(self, state: LabState) -> None:
+        import glfw
+        self.frames += 1
+        now = time.perf_counter()
+        if now - self.since >= 0.5:
+            self.fps, self.since, self.frames = self.frames / (now - self.since), now, 0
+        title = state.title(self.fps)
+        if title != self.title:             # the state or the fps changed
+            glfw.set_window_title(self.window, title)
+            self.title = title
+
+
 def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[int] = None,
         shot: Optional[Path] = None, shot_dir: Path = Path("."), hidden: bool = False, say=print,
         news=print) -> int:
@@ -154,7 +174,6 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
     to `shot` if given, P/F12 screenshots into `shot_dir`. `say` answers the user's requests, `news`
     prints the change log and diagnostics (module doc)."""
     state = LabState(scene, shot_dir=shot_dir)
-    news(key_help())
 
     import glfw
     try:
@@ -167,14 +186,15 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
         raise ContextError(f"no GL 3.3 context in the window: {first}") from None
     view = None
     try:
+        news(key_help())                     # once there is a window for the keys (not before an error)
         connect(window, state, news)
         view = LabView(ctx)
         news(f"window {width}x{height}, framebuffer {'x'.join(map(str, glfw.get_framebuffer_size(window)))}, "
              f"{ctx.info.get('GL_RENDERER', '?')} ({ctx.info.get('GL_VERSION', '?')})")
 
         drawn = 0
-        start = last = last_title = time.perf_counter()
-        window_frames, title, fps = 0, None, None
+        start = last = time.perf_counter()
+        clock = TitleClock(window)
         while not glfw.window_should_close(window) and "quit" not in state.requests:
             if frames is not None and drawn >= frames:
                 break
@@ -190,15 +210,8 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
             view.present(fw, fh)
             glfw.swap_buffers(window)
             drawn += 1
-            window_frames += 1
             after_frame(state, view, scene_path, say)
-            now = time.perf_counter()
-            if now - last_title >= 0.5:
-                fps, last_title, window_frames = window_frames / (now - last_title), now, 0
-            t = state.title(fps)
-            if t != title:                  # the state or the fps changed
-                glfw.set_window_title(window, t)
-                title = t
+            clock.frame_done(state)
         elapsed = time.perf_counter() - start
         if drawn:
             news(f"{drawn} frames in {elapsed:.2f} s ({drawn / elapsed:.1f} fps)" if elapsed > 0 else

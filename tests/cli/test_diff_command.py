@@ -88,5 +88,13 @@ def test_bad_option_value_exit_2(cli, pair):
 
 
 def test_unwritable_diff_output_exit_2(cli, pair, tmp_path):
+    """Refused before the comparison, naming the folder (bug: only after it, as 'No such file')."""
     out = tmp_path / "no-such-folder" / "d.png"
-    assert cli("diff", *pair(), "-o", out) == (2, "", f"error: {out}: cannot write diff image (No such file or directory)\n")
+    assert cli("diff", *pair(), "-o", out) == (2, "", f"error: {out}: output folder {out.parent} does not exist\n")
+
+
+def test_diff_says_where_it_wrote_the_heat_map(cli, pair, tmp_path):
+    """Bug caught: -o wrote the picture without a word, so a wrong path went unnoticed."""
+    out = tmp_path / "d.png"
+    assert cli("diff", *pair(), "-o", out) == (0, f"max difference: 0, differing pixels: 0\nheat map -> {out} (32x24)\n",
+                                               "")

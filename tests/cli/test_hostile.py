@@ -97,7 +97,9 @@ def test_output_that_is_the_scene_is_refused(tmp_path, scene, capsys, command, h
         out = tmp_path / "hard.png"
         os.link(scene, out)
     rc, _, err = run(command, scene, "-o", out, capsys=capsys)
-    assert rc == 2 and "is the input" in one_error_line(err)
+    # a .toml name is no image name: refused for that first, before the scene is read
+    why = "cannot write a .toml image" if out.suffix == ".toml" else "is the input"
+    assert rc == 2 and why in one_error_line(err)
     assert scene.read_bytes() == before
 
 
@@ -366,8 +368,8 @@ def test_16_bit_mid_grey_against_white_differs_at_16_bits(tmp_path, capsys):
     gray16(tmp_path / "white.png", 65535)
     rc, out, _ = run("diff", tmp_path / "grey.png", tmp_path / "white.png", "-o", tmp_path / "d.png",
                      capsys=capsys)
-    assert rc == 1 and out.strip() == ("max difference: 32767, differing pixels: 48 "
-                                       "(compared at 16 bits per channel)")
+    assert rc == 1 and out.splitlines() == ["max difference: 32767, differing pixels: 48 "
+                                            "(compared at 16 bits per channel)", f"heat map -> {tmp_path / 'd.png'} (8x6)"]
     heat = np.asarray(Image.open(tmp_path / "d.png"))
     # 128 levels at 8 bits: past yellow (16) towards white, never the grey of "no difference"
     assert heat.dtype == np.uint8 and np.all(heat[..., :2] == 255) and np.all(heat[..., 2] > 0)

@@ -100,3 +100,49 @@ def test_a_light_that_view_turns_degenerate_renders_with_a_warning(cli, tmp_path
     rc, out, err = cli("process", scene, "--json", "--backend", "egl")
     assert rc == 0, err
     assert {v["diffuse"] for v in __import__("json").loads(out)["draws"][0]["vertices"]} == {"0xFF404040"}
+
+
+def _magic(path) -> bytes:
+    return path.read_bytes()[:3]
+
+
+PNG_MAGIC, JPEG_MAGIC = b"\x89PN", b"\xff\xd8\xff"
+
+
+@pytest.mark.parametrize("command", ("render", "reference"))
+def test_an_image_output_holds_the_format_its_name_promises(cli, tmp_path, command):
+    """Bug caught: `render -o x.jpg` wrote PNG bytes under a .jpg name (a viewer or a web page that
+    trusts the suffix fails on it). .jpg/.jpeg get RGB JPEG, .png PNG; the JPEG is the PNG's colours
+    within JPEG's loss."""
+    small = ("--width", 64, "--height", 48)
+    for name, magic in (("x.png", PNG_MAGIC), ("x.jpg", JPEG_MAGIC), ("x.JPEG", JPEG_MAGIC)):
+        rc, _, err = cli(command, TERRAIN, "-o", tmp_path / name, *small)
+        assert rc == 0, err
+        assert _magic(tmp_path / name) == magic, name
+    with Image.open(tmp_path / "x.png") as a, Image.open(tmp_path / "x.jpg") as b:
+        assert b.mode == "RGB"
+        diff = np.abs(np.asarray(a)[..., :3].astype(int) - np.asarray(b).astype(int))
+        assert diff.mean() < 8                    # measured 5.2 at 64x48; swapped channels give tens
+
+
+@pytest.mark.parametrize("command", ("render", "reference", "diff"))
+@pytest.mark.parametrize("name", ("x.bmp", "x", "x.webp"))
+def test_other_image_suffixes_are_refused_before_any_work(cli, tmp_path, command, name):
+    missing = tmp_path / "missing.toml"          # refused before the inputs are even read
+    args = (command, missing, missing, "-o", tmp_path / name) if command == "diff" else (
+        command, missing, "-o", tmp_path / name)
+    rc, out, err = cli(*args)
+    suffix = name[1:] if name.startswith("x.") else ""
+    assert (rc, out) == (2, "")
+    assert err == (f"error: -o {tmp_path / name}: cannot write a {suffix or 'suffix-less'} image; the name must "
+                   "end in .png, .jpg, .jpeg (PNG as `render` writes it, or RGB JPEG)\n"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_diff_writes_a_jpeg_heat_map_under_a_jpg_name(cli, tmp_path):
+    from app.files import write_png
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    write_png(a, np.zeros((4, 6, 4), np.uint8))
+    write_png(b, np.zeros((4, 6, 4), np.uint8))
+    assert cli("diff", a, b, "-o", tmp_path / "d.jpg")[0] == 0
+    assert _magic(tmp_path / "d.jpg") == JPEG_MAGIC

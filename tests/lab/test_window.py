@@ -265,5 +265,15 @@ def test_screenshot_with_an_unknown_suffix_is_refused_up_front(tmp_path, name):
     suffix = name.rpartition(".")[2] if "." in name else None
     assert r.stderr.splitlines() == [
         f"error: --screenshot {tmp_path / name}: cannot write a {'.' + suffix if suffix else 'suffix-less'} image; "
-        "the name must end in .png, .jpg, .jpeg"]
+        "the name must end in .png, .jpg, .jpeg (PNG as `render` writes it, or RGB JPEG)"]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_lab_without_a_display_prints_the_error_only(tmp_path):
+    """Bug caught: the 22 lines of the key list came first, and the one line that matters (no window)
+    scrolled by after them."""
+    r = subprocess.run(_lab_command() + [str(TERRAIN), "--frames", "1"], env=_headless_env(), cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 3 and r.stdout == "", r.stdout
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: no window"), r.stderr
