@@ -119,6 +119,73 @@ def test_command_line_bad_output_is_one_line_and_exit_2(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def _exercise(tmp_path, *args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "app.exercises.blocks", *map(str, args)], cwd=tmp_path, env=_env(),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("args, line", [
+    (("--width", "x"), "error: python -m app.exercises.blocks: argument --width: must be an integer, got 'x' "
+                       "(see --help)"),
+    (("--height", "0"), "error: python -m app.exercises.blocks: argument --height: must be in 1..16384, got 0 "
+                        "(see --help)"),
+    (("-o", "missing/x.png"), "error: missing/x.png: output folder missing does not exist"),
+    (("-o", "x.bmp"), "error: -o x.bmp: cannot write a .bmp image; the name must end in .png, .jpg, .jpeg "
+                      "(PNG as `render` writes it, or RGB JPEG)"),
+])
+def test_command_line_errors_are_one_line_exit_2_before_any_work(tmp_path, args, line):
+    """The CLI's manners (bugs caught: argparse's usage block and 'invalid int value'; a missing -o folder
+    reported after the frame, as a temporary file's name '.x.png.p2mjx2zs.tmp')."""
+    r = _exercise(tmp_path, *args)
+    assert (r.returncode, r.stdout, r.stderr.splitlines()) == (2, "", [line])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_command_line_writes_jpeg_under_a_jpg_name(tmp_path):
+    r = _exercise(tmp_path, "-o", "b.jpg", "--width", 64, "--height", 48, "--device", "software")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "b.jpg").read_bytes()[:3] == b"\xff\xd8\xff"
+
+
+def test_help_is_complete(tmp_path):
+    """Bug caught: the description stopped at "as the lecture's C++ is:" and the keys --window uses, the
+    output formats and the exit codes were nowhere."""
+    r = _exercise(tmp_path, "--help")
+    assert r.returncode == 0
+    text = " ".join(r.stdout.split())
+    for words in ("출력하시오", "DrawIndexedPrimitiveUP", ".jpg/.jpeg as RGB JPEG", "exit codes: 0 done; 2 bad",
+                  "130 Ctrl+C", "keys:", "Esc"):
+        assert words in text, words
+
+
+def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
+    """Bug caught: a KeyboardInterrupt traceback from deep inside the renderer."""
+    code = ("import signal, sys; from app.exercises import blocks, run; real = run.Device.Present\n"
+            "def present(self):\n    signal.raise_signal(signal.SIGINT)\n    return real(self)\n"
+            "run.Device.Present = present\nsys.exit(blocks.main(['--width', '32', '--height', '24']))\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(), capture_output=True, text=True,
+                       timeout=120)
+    assert (r.returncode, r.stdout, r.stderr) == (130, "", "error: interrupted (Ctrl+C)\n")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_devices_diagnostics_print_as_warning_lines(capsys, tmp_path, monkeypatch):
+    """The exercises show the device's D3D9Warnings as `render` shows diagnostics: one `warning:` line
+    each (here: the exercise with SPECULARENABLE left off, its specular colours set for nothing)."""
+    from app.device import D3DRS_SPECULARENABLE, FALSE
+    from app.exercises.run import run_exercise
+    monkeypatch.chdir(tmp_path)
+
+    def setup_without_specular(device, shade):
+        blocks.setup(device, shade)
+        device.SetRenderState(D3DRS_SPECULARENABLE, FALSE)
+    assert run_exercise("blocks", blocks.__doc__, setup_without_specular, blocks.create_blocks, blocks.CAMERA,
+                        blocks.render, ["--width", "32", "--height", "24", "--device", "software"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err and all(line.startswith("warning: ") for line in err), err
+    assert any("a specular colour is set but SPECULARENABLE is off" in line for line in err), err
+
+
 # --- the window: the lab's keys and camera drive the exercise's device calls -------------------------
 
 KEYS = r"""
@@ -175,3 +242,28 @@ def test_window_keys_become_device_calls(xvfb, tmp_path):
     assert "shademode = perpixel" in r.stdout and r.stdout.splitlines()[-1] == "4 frames shown"
     expected = _headless(tmp_path, "ref.png", "--shade", "perpixel")
     np.testing.assert_array_equal(read_png(tmp_path / "shot.png"), expected)
+
+
+TITLES = r"""
+import itertools, runpy, sys, time
+import glfw
+
+ticks = itertools.count()
+time.perf_counter = lambda: next(ticks) * 0.1            # a clock that moves 0.1 s per reading
+real_title, titles = glfw.set_window_title, []
+glfw.set_window_title = lambda window, title: (titles.append(title), real_title(window, title))[1]
+sys.argv = ["app.exercises.blocks", "--window", "--width", "64", "--height", "48", "--frames", "12"]
+try:
+    runpy.run_module("app.exercises.blocks", run_name="__main__")
+finally:
+    print("titles:", titles[-1])
+"""
+
+
+def test_window_title_shows_fps_like_the_labs(xvfb, tmp_path):
+    """Bug caught: the exercise's title was the state summary only, without the lab's fps."""
+    r = subprocess.run([sys.executable, "-c", TITLES], env=xvfb, cwd=tmp_path, capture_output=True, text=True,
+                       timeout=180)
+    assert r.returncode == 0, r.stderr
+    last = r.stdout.splitlines()[-1]
+    assert last.startswith("titles: gouraud") and " fps" in last, last
