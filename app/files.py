@@ -30,6 +30,11 @@ def shown(path) -> str:
     return text if text.isprintable() else repr(text)[1:-1]
 
 
+def count(n: int, noun: str, plural: str = None) -> str:
+    """'1 block', '4 blocks', '1 vertex', '3 vertices': a number with its noun, as printed."""
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"
+
+
 # --- inputs -----------------------------------------------------------------------------------------
 
 def read_bytes(path, limit: int, what: str = "file") -> bytes:

@@ -95,11 +95,11 @@ def scene_inputs(scene) -> list:
 
 
 def check_image_name(path: Path, option: str = "-o") -> None:
-    """Refuse, before any work, an image output that is a folder or not a regular file (what is there
-    says most), then one whose suffix is not a format we write (files.IMAGE_FORMATS)."""
-    from ..files import PathError, check_image_name as check, check_output
+    """Refuse, before any work, an image output that cannot be written (check_output_file: what is
+    there says most), then one whose suffix is not a format we write (files.IMAGE_FORMATS)."""
+    from ..files import PathError, check_image_name as check
+    check_output_file(path)
     try:
-        check_output(path)
         check(path, option)
     except PathError as e:
         raise UsageError(str(e)) from None

@@ -35,9 +35,10 @@ def run_diff(args) -> int:
         target = None
         if args.output:
             try:
+                if not Path(args.output).is_dir():
+                    check_output_folder(Path(args.output).parent, args.output)
                 target = check_output(args.output, (args.a, args.b))
                 check_image_name(args.output)
-                check_output_folder(Path(args.output).parent, args.output)
             except PathError as ex:
                 raise _InputError(str(ex)) from None
         a, b = _load(args.a), _load(args.b)

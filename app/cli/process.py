@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 from .. import d3d
-from ..files import shown
+from ..files import count, shown
 from .common import add_context_args, add_size_args, open_context, sized, warn
 
 TABLE_ROWS = 20            # vertices shown per draw without --json; the rest are counted
@@ -65,16 +65,16 @@ def cmd_process(args) -> int:
     if args.json:
         print(json.dumps({"scene": shown(args.scene), "draws": out}))
         return 0
-    print(f"{shown(args.scene)}: {len(out)} draws, {w}x{h}; screen x, y in pixels (D3D9 pixel centres on "
+    print(f"{shown(args.scene)}: {count(len(out), 'draw')}, {w}x{h}; screen x, y in pixels (D3D9 pixel centres on "
           "integers), z = z/w, rhw = 1/w; colours after lighting as D3DCOLOR")
     for d in out:
         verts = d["vertices"]
-        print(f"{d['name']}: {len(verts)} vertices")
+        print(f"{d['name']}: {count(len(verts), 'vertex', 'vertices')}")
         print(f"  {'#':>5}  {'x':>11} {'y':>11} {'z':>9} {'rhw':>11}  {'diffuse':>10}  {'specular':>10}")
         for i, v in enumerate(verts[:TABLE_ROWS]):
             pos = ("(w <= 0: not on screen)".rjust(45) if v["position"] is None else
                    " ".join(f"{x:>{n}.{p}g}" for x, n, p in zip(v["position"], (11, 11, 9, 11), (8, 8, 6, 8))))
             print(f"  {i:>5}  {pos}  {v['diffuse']:>10}  {v['specular']:>10}")
         if len(verts) > TABLE_ROWS:
-            print(f"  ... {len(verts) - TABLE_ROWS} more vertices (--json prints them all)")
+            print(f"  ... {count(len(verts) - TABLE_ROWS, 'more vertex', 'more vertices')} (--json prints them all)")
     return 0

@@ -33,6 +33,7 @@ from . import scenefile
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
 from ..diagnostics import diagnose
+from ..files import count
 from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
 
 # D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
@@ -405,7 +406,7 @@ class Device:
             raise D3DError(call, "vertex_data", f"must be a vertex_array (NumPy) or bytes, got {type(data).__name__}")
         stride = fvf.dtype.itemsize
         if len(raw) < needed * stride:
-            held = f"vertex_data holds {len(raw) // stride} vertices of {stride} bytes"
+            held = f"vertex_data holds {count(len(raw) // stride, 'vertex', 'vertices')} of {stride} bytes"
             if reads is not None:
                 raise D3DError(call, "primitive_count", f"{_reads(*reads, 'vertices')}; {held}")
             raise D3DError(call, "vertex_data", f"{held}; min_vertex_index + num_vertices = {needed}")

@@ -103,6 +103,7 @@ def diagnose(scene: Scene, draws: Optional[list] = None) -> list:
     draws = frame_draws(scene) if draws is None else draws
     lit = [d for d in draws if d.render_state.lighting and not d.fvf.rhw]    # XYZRHW is never lit
     lines: list = []
+    lines += _fov_in_radians(scene)
     lines += _missing_normals(lit)
     lines += _black_material(scene, lit)
     lines += _black_frame(scene, lit)
@@ -112,6 +113,19 @@ def diagnose(scene: Scene, draws: Optional[list] = None) -> list:
     lines += _lights_lost_in_view(scene)
     lines += _lights_missing_geometry(scene, lit)
     return lines
+
+
+FOV_RADIANS_BELOW = 5.0       # a [camera] fov_y under this many degrees was most likely meant as radians
+
+
+def _fov_in_radians(scene: Scene) -> list:
+    cam = scene.camera
+    if cam is None or not cam.fov_y < FOV_RADIANS_BELOW:
+        return []
+    meant = math.degrees(cam.fov_y)
+    fix = f"; for {fmt(cam.fov_y)} radians write fov_y = {meant:.4g}" if meant < 180.0 else ""
+    return [f"[camera] fov_y: fov_y = {fmt(cam.fov_y)} looks like radians; fov_y is in degrees (a {fmt(cam.fov_y)}° "
+            f"view is a telescope's, the frame shows a sliver of the scene){fix}"]
 
 
 def _missing_normals(lit: list) -> list:

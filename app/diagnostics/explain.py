@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 from .. import d3d
+from ..files import count
 from ..gl.variants import scene_variants, slot_order
 from ..scene import Draw, Scene, frame_draws
 from .caveats import SOURCE_NAMES, ambient_rgb, color_source_zero, diagnose, fmt, fmt_vec, join, rgb_zero
@@ -133,7 +134,7 @@ def explain(scene: Scene, path: str = "glsl") -> str:
             gid = len(groups) - 1
         else:
             groups[gid].wheres.append(d.where)
-        idx = (f"{d.index_count} indices (16-bit)" if d.indices is not None
+        idx = (f"{count(d.index_count, 'index', 'indices')} (16-bit)" if d.indices is not None
                else "no indices (DrawPrimitiveUP)")
         st = d.render_state
         lighting = ("pre-transformed (no World, View, Projection or lights)" if d.fvf.rhw else
@@ -143,7 +144,7 @@ def explain(scene: Scene, path: str = "glsl") -> str:
             missed = ", ".join(f"light[{s.index}]" for s in scene.enabled_lights if s.index not in reached)
             lighting += f", {len(reach)} of {enabled} lights reach it ({missed}: Range or cone misses it)"
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
-                   f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
+                   f"vertex), {count(d.vertex_count, 'vertex', 'vertices')}, {idx}, {count(d.triangle_count, 'triangle')}; "
                    f"{st.shademode}, {lighting}"
                    f"{f'; variant #{gid + 1}' if path == 'glsl' else ''}")
     out += _light_lines(scene)

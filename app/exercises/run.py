@@ -73,10 +73,10 @@ def run_exercise(name: str, doc: str, setup, create, camera, render, argv=None) 
     try:
         target = None
         if out is not None:                   # refused before any work, naming the output
-            check_output(out)
-            check_image_name(out)
-            check_output_folder(out.parent, out)
+            if not out.is_dir():
+                check_output_folder(out.parent, out)
             target = check_output(out)
+            check_image_name(out)
         with warnings.catch_warnings():
             warnings.simplefilter("default", D3D9Warning)
             warnings.showwarning = _show_d3d9_warnings(warnings.showwarning)

@@ -21,6 +21,7 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
+from ..files import count
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, Scene
 from .camera import (FAST, FLY_SPEED, GROUND_MARGIN, ORBIT_RADIANS_PER_PIXEL, CameraRig, far_plane,
@@ -237,7 +238,7 @@ class LabState:
         self.terrain.add_next()
         (key,) = set(self.terrain.blocks) - before
         self._changed(states=False)     # the blocks made before keep their Draws and buffers
-        return f"terrain block {key} added: {len(self.terrain.blocks)} blocks"
+        return f"terrain block {key} added: {count(len(self.terrain.blocks), 'block')}"
 
     def clear_terrain(self) -> str:
         if self.terrain is None:
@@ -339,7 +340,7 @@ class LabState:
                 self.blocks[0].cells if len({b.cells for b in self.blocks}) == 1 else "file")
             parts.append(f"grid {cells}")
             if self.terrain is not None:
-                parts.append(f"terrain {len(self.terrain.blocks)} blocks")
+                parts.append(f"terrain {count(len(self.terrain.blocks), 'block')}")
         return parts
 
     def title(self, fps: Optional[float] = None) -> str:

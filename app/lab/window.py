@@ -16,7 +16,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..files import write_image
+from ..files import count, write_image
 from ..gl.contexts import ContextError, GlfwError, create_window
 from ..scene import Scene
 from .keys import key_help
@@ -214,8 +214,8 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
             clock.frame_done(state)
         elapsed = time.perf_counter() - start
         if drawn:
-            news(f"{drawn} frames in {elapsed:.2f} s ({drawn / elapsed:.1f} fps)" if elapsed > 0 else
-                 f"{drawn} frames")
+            news(f"{count(drawn, 'frame')} in {elapsed:.2f} s ({drawn / elapsed:.1f} fps)" if elapsed > 0 else
+                 count(drawn, "frame"))
         if shot is not None and view.fbo is not None:
             write_shot(shot, view.read(), scene_path, say)
     except GlfwError as e:

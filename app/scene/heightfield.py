@@ -21,11 +21,29 @@ HEIGHTMAP_MAX_PIXELS = 4096 * 4096
 GRAYSCALE_WHITE = {"L": 255.0, "I;16": 65535.0, "I;16L": 65535.0, "I;16B": 65535.0, "I": 65535.0}
 
 
+# Pillow's mode letters in words, for the refusal of an image that is not greyscale.
+MODE_WORDS = {"RGB": "an RGB colour", "RGBA": "an RGBA colour", "P": "a paletted colour", "PA": "a paletted "
+              "colour (with alpha)", "LA": "a grayscale-with-alpha", "La": "a grayscale-with-alpha", "CMYK": "a CMYK "
+              "colour", "YCbCr": "a YCbCr colour", "LAB": "a Lab colour", "HSV": "an HSV colour",
+              "F": "a 32-bit floating-point", "RGBX": "an RGB colour", "RGBa": "an RGBA colour"}
+
+
+def _grey_palette(im) -> bool:
+    """True when every palette entry the image uses is a grey (r = g = b) and none is transparent."""
+    if "transparency" in im.info:
+        return False
+    palette = np.asarray(im.getpalette() or [], dtype=np.int64).reshape(-1, 3)
+    used = np.unique(np.asarray(im))
+    return bool(used.max(initial=0) < len(palette)) and bool(np.all(palette[used] == palette[used][:, :1]))
+
+
 def read_heightmap(path) -> np.ndarray:
     """A grayscale height map as float64 heights 0..1 (rows run along z), or ValueError with one line.
 
     Only grayscale is accepted, as the scene format says: a colour image would have to be reduced to one
-    channel by some rule the user did not choose, and Pillow reads 16-bit colour PNGs at 8 bits.
+    channel by some rule the user did not choose, and Pillow reads 16-bit colour PNGs at 8 bits. A 1-bit
+    image (0 or 1) and a paletted one whose entries are all grey are the grayscale they show, and read
+    as such.
     """
     try:
         check_regular_input(path, "height map image")
@@ -40,10 +58,13 @@ def read_heightmap(path) -> np.ndarray:
                 if w * h > HEIGHTMAP_MAX_PIXELS:
                     raise ValueError(f"{w}x{h} pixels; a height map may have at most {HEIGHTMAP_MAX_PIXELS} "
                                      "(4096x4096) samples")
-                if im.mode not in GRAYSCALE_WHITE:
-                    raise ValueError(f"is a {im.mode} image; a height map must be grayscale (8-bit L or 16-bit; "
-                                     "convert it, e.g. Image.open(p).convert('L'))")
                 im.load()
+                if im.mode == "1" or (im.mode == "P" and _grey_palette(im)):
+                    im = im.convert("L")     # 1-bit and grey-palette images are the grayscale they show
+                if im.mode not in GRAYSCALE_WHITE:
+                    raise ValueError(f"is {MODE_WORDS.get(im.mode, f'a {im.mode}')} image; a height map must be "
+                                     "grayscale (8- or 16-bit, 1-bit, or paletted with grey entries only); "
+                                     "convert it, e.g. Image.open(p).convert('L')")
                 raw, white = np.asarray(im, dtype=np.float64), GRAYSCALE_WHITE[im.mode]
         except ValueError:
             raise

@@ -96,7 +96,9 @@ class Reader:
             raise self.err(table, key, f"must be an array of tables ([[{key}]]), got {tname(v)}")
         return v
 
-    def number(self, t, key, table, default=None, *, lo=None, hi=None, lo_open=False, required=False):
+    def number(self, t, key, table, default=None, *, lo=None, hi=None, lo_open=False, required=False,
+               unit: str = ""):
+        """A finite float32 number in [lo, hi]; `unit` ("radians") is said with the bounds it breaks."""
         if key not in t:
             if required:
                 raise self.err(table, key, "required")
@@ -109,10 +111,11 @@ class Reader:
             raise self.err(table, key, f"must be a finite number, got {v}")
         if abs(v) > d3d.FLT_MAX:
             raise self.err(table, key, f"must fit a 32-bit float (|x| <= {d3d.FLT_MAX:.6g}), got {v:g}")
+        u = f" {unit}" if unit else ""
         if lo is not None and (v <= lo if lo_open else v < lo):
-            raise self.err(table, key, f"must be {'>' if lo_open else '>='} {lo:g}, got {v:g}")
+            raise self.err(table, key, f"must be {'>' if lo_open else '>='} {lo:g}{u}, got {v:g}{u}")
         if hi is not None and v > hi:
-            raise self.err(table, key, f"must be <= {hi:g}, got {v:g}")
+            raise self.err(table, key, f"must be <= {hi:g}{u}, got {v:g}{u}{degrees_hint(v, unit)}")
         return v
 
     def integer(self, t, key, table, default=None, *, lo=None, hi=None):
@@ -238,6 +241,13 @@ def as_float(x) -> float:
         return float(x)
     except OverflowError:
         return math.copysign(math.inf, x)
+
+
+def degrees_hint(v: float, unit: str) -> str:
+    """'; that looks like degrees (...)' for an angle in radians that only makes sense as degrees."""
+    if unit == "radians" and v > 2.0 * math.pi:
+        return f"; that looks like degrees: D3DLIGHT9's angles are radians ({v:g}° = {math.radians(v):.6g} radians)"
+    return ""
 
 
 def fits_f32(m) -> bool:

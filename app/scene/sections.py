@@ -20,7 +20,7 @@ from ..d3d import FVF, Light, LightSlot, Material, RenderState
 from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
 from ..files import shown
 from .heightfield import read_heightmap
-from .reader import Reader, SceneError, fits_f32, read_toml, tname
+from .reader import Reader, SceneError, degrees_hint, fits_f32, read_toml, tname
 
 
 _TOP_KEYS = {"target", "transform", "camera", "render_state", "material", "light", "draw",
@@ -206,7 +206,7 @@ def parse_light(r: Reader, t: dict, tb: str) -> Light:
                   range=num("range", lo=0.0, hi=d3d.MAX_RANGE), falloff=num("falloff"),
                   attenuation0=num("attenuation0", lo=0.0), attenuation1=num("attenuation1", lo=0.0),
                   attenuation2=num("attenuation2", lo=0.0),
-                  theta=num("theta", lo=0.0), phi=num("phi", lo=0.0, hi=math.pi))
+                  theta=num("theta", lo=0.0, unit="radians"), phi=num("phi", lo=0.0, hi=math.pi, unit="radians"))
     if kind in ("directional", "spot") and not np.linalg.norm(light.direction) > 0:
         raise r.err(tb, "direction", f"a {kind} light needs a non-zero direction")
     if kind in ("point", "spot"):
@@ -214,7 +214,8 @@ def parse_light(r: Reader, t: dict, tb: str) -> Light:
             raise r.err(tb, "attenuation0",
                         "attenuation0, attenuation1 and attenuation2 are all zero (1/0 at the light)")
     if kind == "spot" and light.phi < light.theta:
-        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g}) for a spot light, got {light.phi:g}")
+        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g} radians) for a spot light, got {light.phi:g} "
+                               f"radians{degrees_hint(light.theta, 'radians')}")
     return light
 
 

@@ -253,15 +253,39 @@ def test_height_map_bomb_is_refused_from_its_header(tmp_path, side, words):
     assert "DecompressionBomb" not in p.stderr and not (tmp_path / "x.png").exists()
 
 
-@pytest.mark.parametrize("mode", ["RGB", "RGBA", "P", "RGB16"])
-def test_colour_height_maps_are_refused(tmp_path, capsys, mode):
+@pytest.mark.parametrize("mode, words", [("RGB", "an RGB colour"), ("RGBA", "an RGBA colour"),
+                                         ("P", "a paletted colour"), ("RGB16", "an RGB colour"),
+                                         ("LA", "a grayscale-with-alpha")])
+def test_colour_height_maps_are_refused(tmp_path, capsys, mode, words):
+    """In words, not Pillow's mode letters (bug: "is a P image", "is a LA image")."""
     if mode == "RGB16":
         png16_rgb(tmp_path / "h.png", np.full((9, 9, 3), 40000, np.uint16))
+    elif mode == "P":
+        im = Image.new("P", (9, 9))
+        im.putpalette([255, 0, 0, 0, 255, 0])      # red and green entries: a colour palette
+        im.save(tmp_path / "h.png")
     else:
         Image.new(mode, (9, 9)).save(tmp_path / "h.png")
     rc, _, err = run("explain", heightmap_scene(tmp_path), capsys=capsys)
     line = one_error_line(err)
-    assert rc == 2 and "[heightfield] image" in line and "must be grayscale" in line
+    assert rc == 2 and "[heightfield] image" in line and f"is {words} image; a height map must be grayscale" in line
+
+
+def test_one_bit_and_grey_palette_height_maps_read_as_the_grayscale_they_are(tmp_path):
+    """A 1-bit image is heights 0 and 1; a paletted image whose entries are greys is those greys (bug:
+    both refused as "a 1 image" / "a P image", though they show nothing but grey)."""
+    from app.scene.heightfield import read_heightmap
+    bits = np.zeros((3, 4), bool)
+    bits[1, 2] = True
+    Image.fromarray(bits).save(tmp_path / "bits.png")
+    assert Image.open(tmp_path / "bits.png").mode == "1"
+    np.testing.assert_array_equal(read_heightmap(tmp_path / "bits.png"), bits.astype(float))
+    im = Image.new("P", (2, 2))
+    im.putpalette([0, 0, 0, 51, 51, 51, 255, 255, 255])     # black, 20% grey, white
+    im.putdata([0, 1, 2, 1])
+    im.save(tmp_path / "grey.png")
+    assert Image.open(tmp_path / "grey.png").mode == "P"
+    np.testing.assert_allclose(read_heightmap(tmp_path / "grey.png"), [[0.0, 0.2], [1.0, 0.2]])
 
 
 def test_reference_that_cannot_fit_in_memory_is_refused_before_it_starts(tmp_path):

@@ -253,6 +253,17 @@ def test_spot_cone_that_reaches_a_vertex_is_silent(diags):
     assert diags(spot_direction="[1.0, -1.0, 4.0]") == []
 
 
+@pytest.mark.parametrize("fov, fix", [("0.785398", "; for 0.785398 radians write fov_y = 45"), ("4.0", "")])
+def test_fov_y_that_looks_like_radians(diags, fov, fix):
+    """Bug caught: fov_y = 0.785 (pi/4, as D3DXMatrixPerspectiveFovLH takes it) drew a sliver of the scene
+    without a word; fov_y is in degrees. (4 radians would be 229°: no fix to suggest.)"""
+    text = scene_text().replace("near = 0.5", f"near = 0.5\nfov_y = {fov}")
+    line = only(diags(text), "fov_y")
+    assert line == (f"[camera] fov_y: fov_y = {float(fov):g} looks like radians; fov_y is in degrees (a "
+                    f"{float(fov):g}° view is a telescope's, the frame shows a sliver of the scene){fix}")
+    assert diags(scene_text().replace("near = 0.5", "near = 0.5\nfov_y = 5.0")) == []
+
+
 def test_point_light_whose_range_reaches_no_vertex(diags):
     line = only(diags(point_range="1.5"), "range")
     assert line.startswith("light[1]: ")

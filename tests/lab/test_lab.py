@@ -146,7 +146,7 @@ def test_add_block_grows_terrain_2x2():
         assert len(blocks) == n
         draws, upload = s.frame_draws()
         assert upload == "static" and len(draws) == n
-        assert f"terrain {n} blocks" in s.status()
+        assert f"terrain {n} block{'s' * (n > 1)}" in s.status()       # "1 block", not "1 blocks"
     origins = [b.origin for b in blocks_of(s.scene())]
     assert sorted(origins) == sorted([(0.0, 0.0, 0.0), (1024.0, 0.0, 0.0), (0.0, 0.0, 1024.0),
                                       (1024.0, 0.0, 1024.0)])
@@ -371,7 +371,7 @@ def test_state_key_prints_the_whole_state(gl_context):
         said = []
         after_frame(s, view, TERRAIN, said.append)
         assert said == ["terrain_gouraud.toml: gouraud, lighting on, lights 0 1 2, specular on, local viewer on, "
-                        "normalize off, wireframe, grid 32, terrain 1 blocks; eye [1024, 900, -600], "
+                        "normalize off, wireframe, grid 32, terrain 1 block; eye [1024, 900, -600], "
                         "at [1024, 0, 1024]"]
         assert not s.requests
     finally:

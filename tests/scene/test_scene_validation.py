@@ -121,6 +121,14 @@ CASES = [
      "range", "<="),
     ("light-range-over-flt-max", mutate(BASE, (L0 + ("range",), 1e39)), "light[0]", "range", "32-bit"),
     ("spot-theta-negative", mutate(BASE, (("light",), [{**SPOT, "theta": -0.1}])), "light[0]", "theta", ">= 0"),
+    # angles in D3DLIGHT9 are radians, and the messages say so (bug: "must be <= 3.14159, got 60": which unit?)
+    ("spot-phi-in-degrees", mutate(BASE, (("light",), [{**SPOT, "theta": 30.0, "phi": 60.0}])), "light[0]", "phi",
+     "must be <= 3.14159 radians, got 60 radians; that looks like degrees: D3DLIGHT9's angles are radians (60° = "
+     "1.0472 radians)"),
+    ("spot-theta-in-degrees", mutate(BASE, (("light",), [{**SPOT, "theta": 30.0, "phi": 1.0}])), "light[0]", "phi",
+     "must be >= theta (30 radians) for a spot light, got 1 radians; that looks like degrees"),
+    ("spot-theta-negative-says-radians", mutate(BASE, (("light",), [{**SPOT, "theta": -0.5}])), "light[0]", "theta",
+     "must be >= 0 radians, got -0.5 radians"),
     ("spot-phi-below-theta", mutate(BASE, (("light",), [{**SPOT, "theta": 0.8, "phi": 0.7}])), "light[0]", "phi",
      ">= theta"),
     ("spot-phi-over-pi", mutate(BASE, (("light",), [{**SPOT, "phi": math.pi + 1e-6}])), "light[0]", "phi",
