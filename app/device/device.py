@@ -15,7 +15,7 @@ import signal
 import sys
 import threading
 import warnings
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -33,7 +33,7 @@ from . import scenefile
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
 from ..diagnostics import diagnose
-from ..files import count
+from ..files import count as count_of
 from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
 
 # D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
@@ -44,6 +44,18 @@ GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000
 
 _windows_open = 0                  # glfw is terminated when the last window closes
 INTERRUPTED = "error: interrupted (Ctrl+C)"  # what Ctrl+C prints while a window is open, as the CLI does
+
+
+def _digest(value):
+    """A hashable digest of a scene-model value (dataclasses, arrays, tuples): equal digests, equal frames.
+    The diagnostics of a frame depend on nothing else, so an unchanged frame is not diagnosed again."""
+    if isinstance(value, np.ndarray):
+        return (value.shape, value.dtype.str, hash(np.ascontiguousarray(value).tobytes()))
+    if is_dataclass(value):
+        return (type(value).__name__, *(_digest(getattr(value, f.name)) for f in fields(value)))
+    if isinstance(value, (tuple, list)):
+        return tuple(_digest(v) for v in value)
+    return value
 
 
 def _on_sigint(signum, frame):
@@ -169,6 +181,7 @@ class Device:
         self._presented: Optional[Frame] = None
         self._window_closed = False
         self._warned: set = set()                    # the diagnostics issued so far: once per device
+        self._diagnosed = None                       # the digest of the last frame diagnosed
         self.window = None                           # the glfw window, for key and mouse callbacks
         if window:
             self.window, self.ctx = self._open_window()
@@ -406,7 +419,7 @@ class Device:
             raise D3DError(call, "vertex_data", f"must be a vertex_array (NumPy) or bytes, got {type(data).__name__}")
         stride = fvf.dtype.itemsize
         if len(raw) < needed * stride:
-            held = f"vertex_data holds {count(len(raw) // stride, 'vertex', 'vertices')} of {stride} bytes"
+            held = f"vertex_data holds {count_of(len(raw) // stride, 'vertex', 'vertices')} of {stride} bytes"
             if reads is not None:
                 raise D3DError(call, "primitive_count", f"{_reads(*reads, 'vertices')}; {held}")
             raise D3DError(call, "vertex_data", f"{held}; min_vertex_index + num_vertices = {needed}")
@@ -517,6 +530,10 @@ class Device:
         D3D9Warning attributed to the caller of Present(). warn_explicit without a registry: Python's
         "default" action would otherwise show a line only once per program, not once per device."""
         caller = sys._getframe(2)
+        digest = _digest(tuple(scenes))
+        if digest == self._diagnosed:                # the same frame as last time: nothing new to say
+            return
+        self._diagnosed = digest
         for line in (line for scene in scenes for line in diagnose(scene, list(scene.items))):
             if line not in self._warned:
                 self._warned.add(line)

@@ -171,3 +171,19 @@ def test_a_material_typo_names_the_field_meant():
         D3DMATERIAL9(power=8.0)
     m.Power = 8.0                                                        # the real fields stay writable
     assert m == D3DMATERIAL9(Power=8.0)
+
+
+def test_an_unchanged_frame_is_not_diagnosed_again(dev, monkeypatch):
+    """The diagnostics cost a terrain frame about 15 ms on llvmpipe's CPU: a window loop redrawing the
+    same frame must not pay them every frame (bug caught: diagnose() on every Present). A frame that
+    changes (here D3DRS_AMBIENT) is looked at again."""
+    import app.device.device as device_module
+    calls = []
+    real = device_module.diagnose
+    monkeypatch.setattr(device_module, "diagnose", lambda *a: calls.append(1) or real(*a))
+    for _ in range(3):
+        presented(dev)
+    assert len(calls) == 1
+    dev.SetRenderState(d3d9.D3DRS_AMBIENT, 0x00202020)
+    presented(dev)
+    assert len(calls) == 2
