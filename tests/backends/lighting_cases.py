@@ -600,6 +600,17 @@ def lights_lost_in_view():
     case("directional-direction-lost-in-view",
          scene(pts, [lost, control], mat, {"specularenable": True}, transform={"view": swap_zw}),
          expect(0, [[0.7, 0.7, 0.7, 1], [0.2, 0.2, 0.2, 1], [0.7, 0.7, 0.7, 1]], [[0, 0, 0]] * 3))
+    # Overflow rather than zero: View scales by 1e30 (World by 1e-30 so that World·View is the identity
+    # for the geometry, normals included), and a Direction of (0, 0, 1e10) becomes (0, 0, 1e40), beyond
+    # float32: L = 0 as above. (Normalised in float64 it would be a fine (0, 0, 1): N·L = 1 for the
+    # normal facing the eye, 0.9 more diffuse.)
+    huge = dict(lost, direction=[0.0, 0.0, 1e10])
+    pts_face = points([[0.1, 0.2, Z], [0.1, 0.2, Z], [0.1, 0.2, Z]], [FACE, [1.0, 0.0, 0.0], FACE])
+    case("directional-direction-overflows-in-view",
+         scene(pts_face, [huge, control], mat, {"specularenable": True},
+               transform={"world": (np.identity(4) * 1e-30 + np.diag([0, 0, 0, 1 - 1e-30])).tolist(),
+                          "view": (np.identity(4) * 1e30 + np.diag([0, 0, 0, 1 - 1e30])).tolist()}),
+         expect(0, [[0.2, 0.2, 0.2, 1], [0.7, 0.7, 0.7, 1], [0.2, 0.2, 0.2, 1]], [[0, 0, 0]] * 3))
     # A spot without direction: rho = dot(-L, 0) = 0 <= cos(phi/2) (phi <= pi), so Spot = 0 and it adds
     # nothing, not even its ambient (which would be 0.3·Atten here: the spot sits at (0, 0, 1) in view
     # space, well inside its Range). Only the control's diffuse is left.
