@@ -100,6 +100,14 @@ def test_a_light_that_view_turns_degenerate_renders_with_a_warning(cli, tmp_path
     rc, out, err = cli("process", scene, "--json", "--backend", "egl")
     assert rc == 0, err
     assert {v["diffuse"] for v in __import__("json").loads(out)["draws"][0]["vertices"]} == {"0xFF404040"}
+    rc, out, err = cli("explain", scene)
+    assert rc == 0 and "light[0] -> slot 0: directional (its direction is lost in view space: ambient only)" in out
+    # GL's own fixed function (the legacy path) gets the light as ambient only, never a zero direction
+    out = tmp_path / "legacy.png"
+    rc, _, err = cli("render", scene, "-o", out, "--path", "legacy", "-q")
+    assert rc == 0, err
+    with Image.open(out) as im:
+        assert tuple(np.asarray(im)[4, 4]) == (64, 64, 64, 255)
 
 
 def _magic(path) -> bytes:
