@@ -23,6 +23,8 @@ import numpy as np
 
 from .. import d3d
 from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
+from ..diagnostics import diagnose
+from ..files import count as count_of
 from ..gl.contexts import ContextError, GlfwError, create_context, create_window, gl_proc_address, make_current
 from ..gl.renderer import Renderer
 from ..scene import Draw, Scene, SceneError, Target
@@ -32,8 +34,6 @@ from ..scene.sections import (check_rhw, check_world_view, parse_light, parse_ma
 from . import scenefile
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
-from ..diagnostics import diagnose
-from ..files import count as count_of
 from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
 
 # D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
@@ -43,6 +43,7 @@ MAX_DWORD = 0xFFFFFFFF
 GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601
 
 _windows_open = 0                  # glfw is terminated when the last window closes
+_program_sigint = None             # the SIGINT handler the windows replaced, given back when the last closes
 INTERRUPTED = "error: interrupted (Ctrl+C)"  # what Ctrl+C prints while a window is open, as the CLI does
 
 
@@ -63,6 +64,22 @@ def _on_sigint(signum, frame):
     a traceback from wherever the program was (`with Device(...)` and every `finally` still run)."""
     print(INTERRUPTED, file=sys.stderr, flush=True)
     raise SystemExit(130)
+
+
+def _take_sigint() -> None:
+    """With the first window: Ctrl+C is _on_sigint, unless the program has a SIGINT handler of its own."""
+    global _program_sigint
+    if threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        _program_sigint = signal.signal(signal.SIGINT, _on_sigint)
+
+
+def _give_back_sigint() -> None:
+    """With the last window: the handler _take_sigint replaced, if ours is still the one installed."""
+    global _program_sigint
+    if _program_sigint is not None and signal.getsignal(signal.SIGINT) is _on_sigint:
+        signal.signal(signal.SIGINT, _program_sigint)
+    _program_sigint = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,17 +168,17 @@ def _vertex_count(primitive: str, primitive_count: int) -> int:
 def _reads(primitive: str, primitive_count: int, what: str) -> str:
     """'513 triangles of a trianglelist read 1539 indices': what primitive_count asks of the data."""
     n = _vertex_count(primitive, primitive_count)
-    return (f"{primitive_count} triangle{'s' * (primitive_count != 1)} of a {primitive} read{'s' * (primitive_count == 1)} "
-            f"{n} {what}")
+    one = primitive_count == 1
+    return f"{count_of(primitive_count, 'triangle')} of a {primitive} read{'s' * one} {n} {what}"
 
 
 class Device:
     """IDirect3DDevice9's fixed-function pipeline: the calls of the lecture, D3D9's names and argument
     order, D3D9's default state. `window=True` shows each presented frame in a glfw window (`window`,
-    for callbacks; Esc closes it until a program sets its own key callback, and Ctrl+C ends the program
-    with one line, exit 130, unless it has its own SIGINT handler); `closed` says when the user has
-    closed it (or close() was called). `ctx` is the
-    moderngl context, for tools that read the screen."""
+    for callbacks; Esc closes it until a program sets its own key callback, and while a window is open
+    Ctrl+C ends the program with one line, exit 130, unless it has its own SIGINT handler); `closed`
+    says when the user has closed it (or close() was called). `ctx` is the moderngl context, for tools
+    that read the screen."""
 
     def __init__(self, width: int = 640, height: int = 480, *, window: bool = False, backend: str = "auto",
                  device: str = "auto", title: Optional[str] = None):
@@ -203,14 +220,13 @@ class Device:
                 glfw.terminate()
             raise ContextError(f"no window: {e}") from None
         _windows_open += 1
+        if _windows_open == 1:
+            _take_sigint()
+
         def on_key(win, key, scancode, action, mods):      # Esc closes it, as it quits the lab
             if key == glfw.KEY_ESCAPE and action == glfw.PRESS:
                 glfw.set_window_should_close(win, True)
         glfw.set_key_callback(window, on_key)
-        self._sigint = None
-        if threading.current_thread() is threading.main_thread() \
-                and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            self._sigint = signal.signal(signal.SIGINT, _on_sigint)   # a program's own handler stays
         self._bind_framebuffer = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(
             gl_proc_address(ctx, "glBindFramebuffer"))
         self._blit_framebuffer = ctypes.CFUNCTYPE(None, *[ctypes.c_int] * 8, ctypes.c_uint, ctypes.c_uint)(
@@ -600,9 +616,8 @@ class Device:
             glfw.destroy_window(self.window)
             self.window = None
             _windows_open -= 1
-            if self._sigint is not None and signal.getsignal(signal.SIGINT) is _on_sigint:
-                signal.signal(signal.SIGINT, self._sigint)
             if _windows_open == 0:
+                _give_back_sigint()
                 glfw.terminate()
         else:
             self.ctx.release()
