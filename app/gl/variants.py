@@ -289,8 +289,8 @@ class VariantKey:
 def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = False) -> tuple:
     """(VariantKey, the lights it evaluates in slot order) of one draw. `scene_lights`: the enabled
     lights as ViewLights in slot order. No lights for pre-transformed or unlit vertices; for the uber
-    variant every enabled light that can add anything (not lost in view space); otherwise those that can reach the draw, with the clamps of the light
-    loop left out where light_sums_bounded allows."""
+    variant every enabled light that can add anything (not lost in view space); otherwise those that can
+    reach the draw, with the clamps of the light loop left out where light_sums_bounded allows."""
     st = draw.render_state
     if draw.fvf.rhw or not st.lighting:
         lights = []
@@ -305,10 +305,19 @@ def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = Fa
     return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
 
 
+def state_lights(state) -> list:
+    """The lights enabled under `state` (a DrawState) in view space by its View, in slot order."""
+    return slot_order(d3d.view_lights(state.lights, state.view))
+
+
 def scene_variants(scene, draws, uber: bool = False) -> list:
-    """[(VariantKey, lights)] of each draw of the frame, as the renderer draws them."""
-    lights = slot_order(d3d.view_lights(scene.lights, scene.view))
-    return [draw_variant(lights, d, d.world @ scene.view, scene.material, uber) for d in draws]
+    """[(VariantKey, lights)] of each draw of the frame, as the renderer draws them (each under the
+    View, material and lights in force at it)."""
+    out = []
+    for d in draws:
+        st = scene.state_at(d)
+        out.append(draw_variant(state_lights(st), d, d.world @ st.view, st.material, uber))
+    return out
 
 
 # --- per-pixel values as flat varyings ---------------------------------------------------------------
