@@ -21,7 +21,7 @@ def test_process_lights_each_draw_with_its_own_material_and_lights(cli, tmp_path
     nothing with the light off (only the material's alpha). Catches process reading the frame's state."""
     path = tmp_path / "frame.toml"
     path.write_text(tomli_w.dumps(FRAME))
-    rc, out, err = cli("process", path, "--json", "--backend", "egl")
+    rc, out, err = cli("process", path, "--json", "--backend", "egl", "-q")   # -q: its diagnostics aside
     assert (rc, err) == (0, "")
     draws = json.loads(out)["draws"]
     assert [{v["diffuse"] for v in d["vertices"]} for d in draws] == [{"0xFF808080"}, {"0xFFFF0000"},
