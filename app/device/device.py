@@ -9,7 +9,11 @@ renders it with the same Renderer as `render`. scene() and save_scene() give tha
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass, fields, replace
+import signal
+import sys
+import threading
+import warnings
+from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Optional
 
@@ -17,16 +21,18 @@ import numpy as np
 
 from .. import d3d
 from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
+from ..diagnostics import diagnose
+from ..files import count as count_of
 from ..gl.contexts import ContextError, GlfwError, create_context, create_window, gl_proc_address, make_current
 from ..gl.renderer import Renderer
 from ..scene import Draw, DrawState, Scene, SceneError, Target
 from ..scene.reader import Reader
-from ..scene.sections import (check_light_in_view, check_rhw, check_world_view, parse_light, parse_material,
-                              parse_render_state, parse_target)
+from ..scene.sections import (check_rhw, check_world_view, parse_light, parse_material, parse_render_state,
+                              parse_target)
 from . import scenefile
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
-from .structs import D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
+from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
 
 # D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
 LIGHT_KEYS = {f.name: f.name.lower() for f in fields(D3DLIGHT9)}
@@ -35,6 +41,43 @@ MAX_DWORD = 0xFFFFFFFF
 GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601
 
 _windows_open = 0                  # glfw is terminated when the last window closes
+_program_sigint = None             # the SIGINT handler the windows replaced, given back when the last closes
+INTERRUPTED = "error: interrupted (Ctrl+C)"  # what Ctrl+C prints while a window is open, as the CLI does
+
+
+def _digest(value):
+    """A hashable digest of a scene-model value (dataclasses, arrays, tuples): equal digests, equal frames.
+    The diagnostics of a frame depend on nothing else, so an unchanged frame is not diagnosed again."""
+    if isinstance(value, np.ndarray):
+        return (value.shape, value.dtype.str, hash(np.ascontiguousarray(value).tobytes()))
+    if is_dataclass(value):
+        return (type(value).__name__, *(_digest(getattr(value, f.name)) for f in fields(value)))
+    if isinstance(value, (tuple, list)):
+        return tuple(_digest(v) for v in value)
+    return value
+
+
+def _on_sigint(signum, frame):
+    """Ctrl+C while a window device is open: one line and exit 130, as `python -m app` ends, instead of
+    a traceback from wherever the program was (`with Device(...)` and every `finally` still run)."""
+    print(INTERRUPTED, file=sys.stderr, flush=True)
+    raise SystemExit(130)
+
+
+def _take_sigint() -> None:
+    """With the first window: Ctrl+C is _on_sigint, unless the program has a SIGINT handler of its own."""
+    global _program_sigint
+    if threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        _program_sigint = signal.signal(signal.SIGINT, _on_sigint)
+
+
+def _give_back_sigint() -> None:
+    """With the last window: the handler _take_sigint replaced, if ours is still the one installed."""
+    global _program_sigint
+    if _program_sigint is not None and signal.getsignal(signal.SIGINT) is _on_sigint:
+        signal.signal(signal.SIGINT, _program_sigint)
+    _program_sigint = None
 
 
 def _most_common(values: list, same):
@@ -114,11 +157,20 @@ def _vertex_count(primitive: str, primitive_count: int) -> int:
     return 3 * primitive_count if primitive == "trianglelist" else primitive_count + 2
 
 
+def _reads(primitive: str, primitive_count: int, what: str) -> str:
+    """'513 triangles of a trianglelist read 1539 indices': what primitive_count asks of the data."""
+    n = _vertex_count(primitive, primitive_count)
+    one = primitive_count == 1
+    return f"{count_of(primitive_count, 'triangle')} of a {primitive} read{'s' * one} {n} {what}"
+
+
 class Device:
     """IDirect3DDevice9's fixed-function pipeline: the calls of the lecture, D3D9's names and argument
     order, D3D9's default state. `window=True` shows each presented frame in a glfw window (`window`,
-    for callbacks); `closed` says when the user has closed it (or close() was called). `ctx` is the
-    moderngl context, for tools that read the screen."""
+    for callbacks; Esc closes it until a program sets its own key callback, and while a window is open
+    Ctrl+C ends the program with one line, exit 130, unless it has its own SIGINT handler); `closed`
+    says when the user has closed it (or close() was called). `ctx` is the moderngl context, for tools
+    that read the screen."""
 
     def __init__(self, width: int = 640, height: int = 480, *, window: bool = False, backend: str = "auto",
                  device: str = "auto", title: Optional[str] = None):
@@ -137,6 +189,8 @@ class Device:
         self._draws: list = []                       # the Draws of the frame being recorded
         self._presented: Optional[tuple] = None    # (Frame, its Scene) of the last Present
         self._window_closed = False
+        self._warned: set = set()                    # the diagnostics issued so far: once per device
+        self._diagnosed = None                       # the digest of the last frame diagnosed
         self.window = None                           # the glfw window, for key and mouse callbacks
         if window:
             self.window, self.ctx = self._open_window()
@@ -158,6 +212,13 @@ class Device:
                 glfw.terminate()
             raise ContextError(f"no window: {e}") from None
         _windows_open += 1
+        if _windows_open == 1:
+            _take_sigint()
+
+        def on_key(win, key, scancode, action, mods):      # Esc closes it, as it quits the lab
+            if key == glfw.KEY_ESCAPE and action == glfw.PRESS:
+                glfw.set_window_should_close(win, True)
+        glfw.set_key_callback(window, on_key)
         self._bind_framebuffer = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(
             gl_proc_address(ctx, "glBindFramebuffer"))
         self._blit_framebuffer = ctypes.CFUNCTYPE(None, *[ctypes.c_int] * 8, ctypes.c_uint, ctypes.c_uint)(
@@ -354,8 +415,10 @@ class Device:
                                            f"(tightly packed, as vertex_array makes them), got {stride}")
         return PRIMITIVES[int(primitive_type)][1], fvf, count
 
-    def _vertices(self, call: str, data, fvf: FVF, first: int, count: int, needed: int) -> np.ndarray:
-        """vertices first..first+count of `data`, copied (UP semantics); `data` must hold `needed`."""
+    def _vertices(self, call: str, data, fvf: FVF, first: int, count: int, needed: int,
+                  reads: Optional[tuple] = None) -> np.ndarray:
+        """vertices first..first+count of `data`, copied (UP semantics); `data` must hold `needed`.
+        `reads`: (primitive, primitive_count) when primitive_count alone says how many are read."""
         if isinstance(data, np.ndarray):
             raw = np.ascontiguousarray(data).tobytes()
         elif isinstance(data, (bytes, bytearray, memoryview)):
@@ -364,8 +427,10 @@ class Device:
             raise D3DError(call, "vertex_data", f"must be a vertex_array (NumPy) or bytes, got {type(data).__name__}")
         stride = fvf.dtype.itemsize
         if len(raw) < needed * stride:
-            raise D3DError(call, "vertex_data", f"holds {len(raw) // stride} vertices of {stride} bytes; the draw "
-                                                f"reads {needed}")
+            held = f"vertex_data holds {count_of(len(raw) // stride, 'vertex', 'vertices')} of {stride} bytes"
+            if reads is not None:
+                raise D3DError(call, "primitive_count", f"{_reads(*reads, 'vertices')}; {held}")
+            raise D3DError(call, "vertex_data", f"{held}; min_vertex_index + num_vertices = {needed}")
         verts = np.frombuffer(raw, dtype=fvf.dtype, count=count, offset=first * stride).copy()
         for part in ("position", "normal"):
             if part in verts.dtype.names:
@@ -376,7 +441,8 @@ class Device:
                           lambda key: f'vertex_data["position"][{int(key.split("[")[1].rstrip("]")) + first}][3]')
         return verts
 
-    def _indices(self, call: str, data, count: int) -> np.ndarray:
+    def _indices(self, call: str, data, primitive: str, primitive_count: int) -> np.ndarray:
+        count = _vertex_count(primitive, primitive_count)
         if isinstance(data, (bytes, bytearray, memoryview)):
             idx = np.frombuffer(memoryview(data).tobytes(), dtype="<u2")
         else:
@@ -388,7 +454,8 @@ class Device:
                 raise D3DError(call, "index_data", f"must hold integers (16-bit indices), got {idx.dtype}")
             idx = idx.reshape(-1)
         if len(idx) < count:
-            raise D3DError(call, "index_data", f"holds {len(idx)} indices; the draw reads {count}")
+            raise D3DError(call, "primitive_count", f"{_reads(primitive, primitive_count, 'indices')}; "
+                                                    f"index_data holds {len(idx)}")
         idx = idx[:count].astype(np.int64)
         bad = (idx < 0) | (idx > 0xFFFF)
         if bad.any():
@@ -400,7 +467,8 @@ class Device:
         call = "DrawPrimitiveUP"
         primitive, fvf, count = self._draw_setup(call, type, primitive_count, stride)
         n = _vertex_count(primitive, count)
-        self._record(call, primitive, fvf, self._vertices(call, vertex_data, fvf, 0, n, n), None)
+        self._record(call, primitive, fvf, self._vertices(call, vertex_data, fvf, 0, n, n, (primitive, count)),
+                     None)
 
     def DrawIndexedPrimitiveUP(self, type, min_vertex_index, num_vertices, primitive_count, index_data,
                                index_format, vertex_data, stride) -> None:
@@ -410,7 +478,7 @@ class Device:
         num = _uint(call, "num_vertices", num_vertices)
         if index_format != D3DFMT_INDEX16 or isinstance(index_format, bool):
             raise D3DError(call, "index_format", f"must be D3DFMT_INDEX16 ({D3DFMT_INDEX16}), got {index_format!r}")
-        idx = self._indices(call, index_data, _vertex_count(primitive, count))
+        idx = self._indices(call, index_data, primitive, count)
         outside = (idx < first) | (idx >= first + num)
         if outside.any():
             k = int(np.argmax(outside))
@@ -430,13 +498,6 @@ class Device:
                                           material=self._material)
         return self._frame_state
 
-    def _check_in_view(self, call: str, state: DrawState) -> None:
-        """The enabled lights, moved into view space by View, must still be lights in float32."""
-        for slot in state.lights:
-            if slot.enabled:
-                self._checked(call, lambda r: check_light_in_view(r, slot.light, state.view, "light"),
-                              self._field(f"light {slot.index}", LIGHT_KEYS))
-
     def _record(self, call: str, primitive: str, fvf: FVF, vertices, indices) -> None:
         state = self._current_frame_state()
         world = self._transforms[D3DTS_WORLD]
@@ -444,7 +505,6 @@ class Device:
             self._checked(call, lambda r: check_world_view(r, world @ state.view, fvf.normal, "transform",
                                                            "world"),
                           lambda key: "D3DTS_WORLD·D3DTS_VIEW")
-        self._check_in_view(call, state)
         draw = Draw(primitive=primitive, fvf=fvf, vertices=vertices, indices=indices, world=world,
                     render_state=self._state, where=f"draw[{len(self._draws)}]", view=state.view,
                     projection=state.projection, material=state.material, lights=state.lights)
@@ -461,8 +521,6 @@ class Device:
         if self._in_scene:
             raise D3DError(call, "", "inside BeginScene/EndScene: call EndScene first")
         state = self._current_frame_state()
-        if not self._draws:
-            self._check_in_view(call, state)
         frame = Frame(target=Target(self.width, self.height, *self._clear), draws=tuple(self._draws), state=state,
                       render_state=self._state, world=self._transforms[D3DTS_WORLD])
         scene = frame.scene(self._scene_path())
@@ -473,7 +531,23 @@ class Device:
         self._presented, self._draws = (frame, scene), []
         if self.window is not None:
             self._show()
+        self._diagnose(scene)            # last: a warnings filter "error" raises with the frame presented
         return image
+
+    def _diagnose(self, scene: Scene) -> None:
+        """Each diagnostic of the frame (what `explain` prints for it) not issued yet by this device, as a
+        D3D9Warning attributed to the caller of Present(). warn_explicit without a registry: Python's
+        "default" action would otherwise show a line only once per program, not once per device."""
+        caller = sys._getframe(2)
+        digest = _digest(scene)
+        if digest == self._diagnosed:                # the same frame as last time: nothing new to say
+            return
+        self._diagnosed = digest
+        for line in diagnose(scene, list(scene.items)):
+            if line not in self._warned:
+                self._warned.add(line)
+                warnings.warn_explicit(line, D3D9Warning, caller.f_code.co_filename, caller.f_lineno,
+                                       caller.f_globals.get("__name__"), None, caller.f_globals)
 
     def _show(self) -> None:
         """The back buffer onto the window, stretched to its framebuffer and the right way up (GL memory
@@ -530,6 +604,7 @@ class Device:
             self.window = None
             _windows_open -= 1
             if _windows_open == 0:
+                _give_back_sigint()
                 glfw.terminate()
         else:
             self.ctx.release()

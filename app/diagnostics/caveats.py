@@ -103,14 +103,29 @@ def diagnose(scene: Scene, draws: Optional[list] = None) -> list:
     draws = frame_draws(scene) if draws is None else draws
     lit = [d for d in draws if d.render_state.lighting and not d.fvf.rhw]    # XYZRHW is never lit
     lines: list = []
+    lines += _fov_in_radians(scene)
     lines += _missing_normals(lit)
     lines += _black_material(scene, lit)
     lines += _black_frame(scene, lit)
     lines += _black_clear(scene, lit)
     lines += _unnormalised(scene, lit)
     lines += _specular_off(scene, lit)
+    lines += _lights_lost_in_view(scene, lit)
     lines += _lights_missing_geometry(scene, lit)
     return lines
+
+
+FOV_RADIANS_BELOW = 5.0       # a [camera] fov_y under this many degrees was most likely meant as radians
+
+
+def _fov_in_radians(scene: Scene) -> list:
+    cam = scene.camera
+    if cam is None or not cam.fov_y < FOV_RADIANS_BELOW:
+        return []
+    meant = math.degrees(cam.fov_y)
+    fix = f"; for {fmt(cam.fov_y)} radians write fov_y = {meant:.4g}" if meant < 180.0 else ""
+    return [f"[camera] fov_y: fov_y = {fmt(cam.fov_y)} looks like radians; fov_y is in degrees (a {fmt(cam.fov_y)}° "
+            f"view is a telescope's, the frame shows a sliver of the scene){fix}"]
 
 
 def _missing_normals(lit: list) -> list:
@@ -212,6 +227,34 @@ def _specular_off(scene: Scene, lit: list) -> list:
             "set render_state.specularenable = true (or zero the specular colours)"]
 
 
+def _lights_lost_in_view(scene: Scene, lit: list) -> list:
+    """Enabled lights that the View in force at a lit draw takes out of float32 range (d3d.to_view says
+    how D3D9 then lights them); once per light, whichever draws it is lost at."""
+    lost = {}
+    for d in lit:
+        at = scene.state_at(d)
+        for v in d3d.view_lights(at.lights, at.view):
+            if v.lost:
+                lost.setdefault((v.index, v.light, v.lost), v)
+    lines = []
+    for v in lost.values():
+        where, kind = f"light[{v.index}]", v.light.type
+        if v.lost == "position":
+            lines.append(f"{where}: the {kind} light's position {fmt_vec(v.light.position)} overflows 32-bit "
+                         f"floats once moved into view space by View, so it is beyond any range and adds "
+                         f"nothing; move {where} position closer or check the view matrix")
+        elif v.lost and kind == "directional":
+            lines.append(f"{where}: the directional light's direction {fmt_vec(v.light.direction)} becomes "
+                         "zero or overflows 32-bit floats once moved into view space by View, so L = 0: "
+                         "N·L = 0 and only its ambient term adds (no diffuse, no specular); check the view "
+                         f"matrix or {where} direction")
+        elif v.lost:
+            lines.append(f"{where}: the spot light's direction {fmt_vec(v.light.direction)} becomes zero or "
+                         "overflows 32-bit floats once moved into view space by View, so rho = 0 is outside "
+                         f"its cone and it adds nothing; check the view matrix or {where} direction")
+    return lines
+
+
 def _lights_missing_geometry(scene: Scene, lit: list) -> list:
     """Point and spot lights that reach no vertex of the draws they are enabled for (each in the View in
     force at that draw): for a frame without per-draw state, the frame's lit vertices."""
@@ -219,7 +262,8 @@ def _lights_missing_geometry(scene: Scene, lit: list) -> list:
     for d in lit:
         at = scene.state_at(d)
         for v in d3d.view_lights([s for s in at.lights if s.light.type in ("point", "spot")], at.view):
-            users.setdefault((v.index, v.light), []).append((d, v))
+            if not v.adds_nothing:                     # _lights_lost_in_view says why
+                users.setdefault((v.index, v.light), []).append((d, v))
     lines = []
     for (index, L), pairs in sorted(users.items(), key=lambda kv: kv[0][0]):
         where = f"light[{index}]"

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import d3d
+from ..files import count
 from ..gl.variants import scene_variants, slot_order
 from ..scene import Draw, Scene, frame_draws
 from .caveats import SOURCE_NAMES, ambient_rgb, color_source_zero, diagnose, fmt, fmt_vec, join, rgb_zero
@@ -42,6 +43,9 @@ def _light_lines(state, head: str = "lights", indent: str = "  ") -> list:
     for i, v in enumerate(views):
         L, slot = v.light, v
         head = f"{indent}light[{slot.index}] -> slot {i}: {L.type}"
+        if v.lost:
+            head += (f" (its {v.lost} is lost in view space: "
+                     f"{'ambient only' if not v.adds_nothing else 'adds nothing'})")
         cols = (f"diffuse {fmt_vec(L.diffuse)}, specular {fmt_vec(L.specular)}, ambient {fmt_vec(L.ambient)}")
         if L.type == "directional":
             out.append(f"{head}, direction {fmt_vec(views[i].direction)} (L = -direction), {cols}")
@@ -161,7 +165,7 @@ def explain(scene: Scene, path: str = "glsl") -> str:
             gid = len(groups) - 1
         else:
             groups[gid].wheres.append(d.where)
-        idx = (f"{d.index_count} indices (16-bit)" if d.indices is not None
+        idx = (f"{count(d.index_count, 'index', 'indices')} (16-bit)" if d.indices is not None
                else "no indices (DrawPrimitiveUP)")
         st = d.render_state
         lighting = ("pre-transformed (no World, View, Projection or lights)" if d.fvf.rhw else
@@ -171,7 +175,7 @@ def explain(scene: Scene, path: str = "glsl") -> str:
             missed = ", ".join(f"light[{s.index}]" for s in at.enabled_lights if s.index not in reached)
             lighting += f", {len(reach)} of {enabled} lights reach it ({missed}: Range or cone misses it)"
         out.append(f"  {d.where}: {d.primitive}, fvf {d.fvf.name} ({d.vertices.dtype.itemsize} bytes per "
-                   f"vertex), {d.vertex_count} vertices, {idx}, {d.triangle_count} triangles; "
+                   f"vertex), {count(d.vertex_count, 'vertex', 'vertices')}, {idx}, {count(d.triangle_count, 'triangle')}; "
                    f"{st.shademode}, {lighting}"
                    f"{f'; variant #{gid + 1}' if path == 'glsl' else ''}")
     out += _light_lines(scene.frame_state)

@@ -102,12 +102,16 @@ def test_block_carries_its_state_into_its_draw():
     assert s.state_at(d1) is s.frame_state
 
 
-def test_draw_view_is_checked_with_the_frames_lights():
-    """A draw's own View moves the frame's lights too: one it turns degenerate is refused at the draw."""
+def test_draw_view_moves_the_frames_lights_and_a_degenerate_one_is_lit_not_refused():
+    """A draw's own View moves the frame's lights too. One it turns degenerate is lit as D3D9 lights it
+    (the scene format's "Lights that leave float range in view space"), with a diagnostic that names the
+    light, never refused (bug: the file the device accepted call by call could not be loaded)."""
+    from app.diagnostics import diagnose
     squash = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]     # direction (0,0,1) -> 0
-    with pytest.raises(SceneError) as e:
-        load([{"view": squash}])
-    assert (e.value.table, e.value.key) == ("draw[0]", "view")
+    s = load([{}, {"view": squash}])
+    lines = [line for line in diagnose(s) if "direction" in line]
+    assert len(lines) == 1 and lines[0].startswith("light[0]: the directional light's direction (0, 0, 1) "
+                                                   "becomes zero or overflows 32-bit floats"), lines
 
 
 def test_draw_projection_does_not_follow_the_size_but_the_cameras_does():
