@@ -8,8 +8,8 @@ import json
 import numpy as np
 
 from .. import d3d
-from ..files import shown
-from .common import add_context_args, add_size_args, open_context, sized
+from ..files import count, shown
+from .common import add_context_args, add_size_args, open_context, sized, warn
 
 TABLE_ROWS = 20            # vertices shown per draw without --json; the rest are counted
 
@@ -23,6 +23,7 @@ def register(subparsers) -> None:
                     f"Without --json a table, {TABLE_ROWS} vertices per draw.")
     p.add_argument("scene", help="scene file (.toml)")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object (scene-format.md)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     add_size_args(p)
     add_context_args(p)
     p.set_defaults(func=cmd_process)
@@ -51,27 +52,29 @@ def cmd_process(args) -> int:
     from ..scene import frame_draws, load_scene
 
     scene = sized(load_scene(args.scene), args)
+    draws = frame_draws(scene)
+    warn(scene, args, draws)
     ctx = open_context(args)
     try:
         renderer = Renderer(ctx)
         w, h = scene.target.width, scene.target.height
-        out = [records(d, *renderer.process_vertices(scene, d), w, h) for d in frame_draws(scene)]
+        out = [records(d, *renderer.process_vertices(scene, d), w, h) for d in draws]
         renderer.release()
     finally:
         ctx.release()
     if args.json:
         print(json.dumps({"scene": shown(args.scene), "draws": out}))
         return 0
-    print(f"{shown(args.scene)}: {len(out)} draws, {w}x{h}; screen x, y in pixels (D3D9 pixel centres on "
+    print(f"{shown(args.scene)}: {count(len(out), 'draw')}, {w}x{h}; screen x, y in pixels (D3D9 pixel centres on "
           "integers), z = z/w, rhw = 1/w; colours after lighting as D3DCOLOR")
     for d in out:
         verts = d["vertices"]
-        print(f"{d['name']}: {len(verts)} vertices")
+        print(f"{d['name']}: {count(len(verts), 'vertex', 'vertices')}")
         print(f"  {'#':>5}  {'x':>11} {'y':>11} {'z':>9} {'rhw':>11}  {'diffuse':>10}  {'specular':>10}")
         for i, v in enumerate(verts[:TABLE_ROWS]):
             pos = ("(w <= 0: not on screen)".rjust(45) if v["position"] is None else
                    " ".join(f"{x:>{n}.{p}g}" for x, n, p in zip(v["position"], (11, 11, 9, 11), (8, 8, 6, 8))))
             print(f"  {i:>5}  {pos}  {v['diffuse']:>10}  {v['specular']:>10}")
         if len(verts) > TABLE_ROWS:
-            print(f"  ... {len(verts) - TABLE_ROWS} more vertices (--json prints them all)")
+            print(f"  ... {count(len(verts) - TABLE_ROWS, 'more vertex', 'more vertices')} (--json prints them all)")
     return 0

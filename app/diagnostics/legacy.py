@@ -85,7 +85,7 @@ def _light_losses(scene: Scene, draw: Draw) -> list:
     on_light = np.zeros(n, dtype=bool)
     for slot, v in zip(at.enabled_lights, d3d.view_lights(at.enabled_lights, at.view)):
         L = v.light
-        if L.type == "directional":
+        if L.type == "directional" or v.adds_nothing:
             continue
         delta = P - v.position                 # light to vertex
         dist = np.linalg.norm(delta, axis=1)

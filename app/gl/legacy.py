@@ -33,7 +33,7 @@ The mapping, and the choices in it:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
@@ -97,8 +97,12 @@ def gl_lights(scene: Scene, draw: Optional[Draw] = None) -> list:
     space by the View in force there, as the GL lights a careful port sets."""
     at = scene.frame_state if draw is None else scene.state_at(draw)
     out = []
-    for slot, v in enumerate(d3d.view_lights(at.lights, at.view)):
+    lit = [v for v in d3d.view_lights(at.lights, at.view) if not v.adds_nothing]
+    for slot, v in enumerate(lit):
         L = v.light
+        if v.lost:      # a directional light without direction: its ambient term only (L = 0)
+            L = replace(L, diffuse=(0.0,) * 4, specular=(0.0,) * 4, direction=(0.0, 0.0, 1.0))
+            v = d3d.to_view(L, np.identity(4), v.index)
         pos = np.append(v.position, 1.0) @ EYE_FLIP
         direction = np.append(v.direction, 0.0) @ EYE_FLIP
         if L.type == "directional":

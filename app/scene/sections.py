@@ -20,7 +20,7 @@ from ..d3d import FVF, Light, LightSlot, Material, RenderState
 from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target, f32
 from ..files import shown
 from .heightfield import read_heightmap
-from .reader import Reader, SceneError, fits_f32, read_toml, tname
+from .reader import Reader, SceneError, degrees_hint, fits_f32, read_toml, tname
 
 
 _LIGHT_FIELDS = ("type", "diffuse", "specular", "ambient", "position", "direction", "range", "falloff",
@@ -95,7 +95,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
 
     state = parse_render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
     material = parse_material(r, r.table(data, "material", ""))
-    lights = _lights(r, r.array_of_tables(data, "light", ""), view)
+    lights = _lights(r, r.array_of_tables(data, "light", ""))
 
     heightfield = None
     if "heightfield" in data:
@@ -218,9 +218,9 @@ def _light_entry(r: Reader, t: dict, tb: str, default_index: Optional[int], base
     return LightSlot(index=index, enabled=enabled, light=light)
 
 
-def _light_slots(r: Reader, tables: list, tb: str, base: dict, view: np.ndarray) -> tuple:
-    """The slots in force after `tables` change `base` ({index: LightSlot}), in index order: each enabled
-    light must still be a light in view space, and at most 8 may be on."""
+def _light_slots(r: Reader, tables: list, tb: str, base: dict) -> tuple:
+    """The slots in force after `tables` change `base` ({index: LightSlot}), in index order: at most 8
+    may be on."""
     slots, seen = dict(base), set()
     for i, t in enumerate(tables):
         etb = f"{tb}[{i}]"
@@ -228,8 +228,6 @@ def _light_slots(r: Reader, tables: list, tb: str, base: dict, view: np.ndarray)
         if slot.index in seen:
             raise r.err(etb, "index", f"light index {slot.index} is given twice")
         seen.add(slot.index)
-        if slot.enabled:
-            check_light_in_view(r, slot.light, view, etb)
         slots[slot.index] = slot
     on = [s for s in slots.values() if s.enabled]
     if len(on) > d3d.MAX_ACTIVE_LIGHTS:
@@ -238,36 +236,17 @@ def _light_slots(r: Reader, tables: list, tb: str, base: dict, view: np.ndarray)
     return tuple(sorted(slots.values(), key=lambda s: s.index))
 
 
-def _lights(r: Reader, tables: list, view: np.ndarray) -> list:
-    return list(_light_slots(r, tables, "light", {}, view))
+def _lights(r: Reader, tables: list) -> list:
+    return list(_light_slots(r, tables, "light", {}))
 
 
-def _draw_lights(r: Reader, t: dict, tb: str, frame_lights: tuple, frame_view, view) -> Optional[tuple]:
-    """The whole light tuple in force at a draw with [[draw.light]] tables or a View of its own (None:
-    the frame's). The frame's enabled lights are checked again in the draw's View."""
+def _draw_lights(r: Reader, t: dict, tb: str, frame_lights: tuple) -> Optional[tuple]:
+    """The whole light tuple in force at a draw with [[draw.light]] tables (None: the frame's). A light
+    that the draw's View takes out of float range is lit as D3D9 computes it (d3d.to_view), not refused."""
     tables = r.array_of_tables(t, "light", tb)
-    if view is not frame_view:
-        base = {s.index: s for s in frame_lights}
-        for s in frame_lights:
-            changed = any(isinstance(e, dict) and e.get("index") == s.index for e in tables)
-            if s.enabled and not changed:
-                try:
-                    check_light_in_view(r, s.light, view, tb)
-                except SceneError as e:
-                    raise r.err(tb, "view", f"light {s.index}: {e.key} {e.message}") from None
     if not tables:
         return None
-    return _light_slots(r, tables, f"{tb}.light", {s.index: s for s in frame_lights}, view)
-
-
-def check_light_in_view(r: Reader, light: Light, view: np.ndarray, tb: str) -> None:
-    """Lights go to the GPU in view space (moved by View) as float32: that must still be a light."""
-    v = d3d.to_view(light, view)
-    if light.type in ("point", "spot") and not fits_f32(v.position):
-        raise r.err(tb, "position", "overflows 32-bit floats once moved into view space by View")
-    if light.type in ("directional", "spot") and not (fits_f32(v.direction) and np.any(v.direction)):
-        raise r.err(tb, "direction", "has no direction left (zero or overflow) once moved into view "
-                                     "space by View")
+    return _light_slots(r, tables, f"{tb}.light", {s.index: s for s in frame_lights})
 
 
 def parse_light(r: Reader, t: dict, tb: str) -> Light:
@@ -284,7 +263,7 @@ def parse_light(r: Reader, t: dict, tb: str) -> Light:
                   range=num("range", lo=0.0, hi=d3d.MAX_RANGE), falloff=num("falloff"),
                   attenuation0=num("attenuation0", lo=0.0), attenuation1=num("attenuation1", lo=0.0),
                   attenuation2=num("attenuation2", lo=0.0),
-                  theta=num("theta", lo=0.0), phi=num("phi", lo=0.0, hi=PI_F32))
+                  theta=num("theta", lo=0.0, unit="radians"), phi=num("phi", lo=0.0, hi=PI_F32, unit="radians"))
     if kind in ("directional", "spot") and not np.linalg.norm(light.direction) > 0:
         raise r.err(tb, "direction", f"a {kind} light needs a non-zero direction")
     if kind in ("point", "spot"):
@@ -292,7 +271,8 @@ def parse_light(r: Reader, t: dict, tb: str) -> Light:
             raise r.err(tb, "attenuation0",
                         "attenuation0, attenuation1 and attenuation2 are all zero (1/0 at the light)")
     if kind == "spot" and light.phi < light.theta:
-        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g}) for a spot light, got {light.phi:g}")
+        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g} radians) for a spot light, got {light.phi:g} "
+                               f"radians{degrees_hint(light.theta, 'radians')}")
     return light
 
 
@@ -328,7 +308,7 @@ def _draw_state(r: Reader, t: dict, tb: str, frame: dict) -> dict:
                 view=view if "view" in t else None,
                 projection=r.matrix(t, "projection", tb) if "projection" in t else None,
                 material=material,
-                lights=_draw_lights(r, t, tb, frame["lights"], frame["view"], view))
+                lights=_draw_lights(r, t, tb, frame["lights"]))
 
 
 def _draw(r: Reader, t: dict, i: int, frame: dict) -> Draw:

@@ -1,10 +1,10 @@
-"""The examples of README.md and docs/ are true: every TOML block loads as a scene file (those marked
-`<!-- whole scene -->` also render, with GL and the NumPy reference agreeing, and are not a blank
-frame; those marked `<!-- refused: MESSAGE -->` are refused with that message), and every Python block
-runs as written (unless marked `<!-- no-run: REASON -->`, with the reason).
+"""The scene examples of README.md and docs/ are true: every TOML block loads as a scene file (those
+marked `<!-- whole scene -->` also render, with GL and the NumPy reference agreeing, and are not a blank
+frame; those marked `<!-- refused: MESSAGE -->` are refused with that message). The Python blocks are
+run by tests/test_docs_code.py.
 
-A key renamed in the loader, a default changed, or an API call renamed breaks a page here before it
-misleads a reader.
+A key renamed in the loader, a default or a message changed breaks a page here before it misleads a
+reader.
 """
 from __future__ import annotations
 
@@ -36,14 +36,12 @@ def blocks(lang: str):
 
 
 TOML = blocks("toml")
-PYTHON = blocks("python")
 
 
 def test_the_pages_have_examples():
     pages = {p.values[0].name for p in TOML}
     assert {"scene-format.md", "README.md"} <= pages
     assert sum(1 for p in TOML if p.values[1] == "whole scene") >= 5
-    assert {"device-api.md", "README.md"} <= {p.values[0].name for p in PYTHON}
 
 
 def scene_file(tmp_path: Path, body: str) -> Path:
@@ -75,22 +73,6 @@ def test_toml_example(page, mark, body, tmp_path, renderer):
     drawn = np.any(gl != clear, axis=2)
     assert drawn.sum() >= 0.05 * drawn.size, "the example draws (almost) nothing"
     assert len(np.unique(gl.reshape(-1, 4), axis=0)) > 2, "the example is flat: one colour and the clear"
-
-
-@pytest.mark.parametrize("page, mark, body", PYTHON)
-def test_python_example(page, mark, body, tmp_path, monkeypatch):
-    if mark.startswith("no-run:"):
-        assert mark.removeprefix("no-run:").strip(), "say why the block is not run"
-        pytest.skip(mark)
-    assert mark == "", f"unknown mark {mark!r}"
-    monkeypatch.chdir(tmp_path)
-    ns = {"__name__": "__docs__"}
-    try:
-        exec(compile(body, str(page), "exec"), ns)
-    finally:
-        for v in list(ns.values()):
-            if type(v).__name__ == "Device":
-                v.close()
 
 
 def test_device_api_page_names_every_public_name_and_method():
