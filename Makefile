@@ -5,10 +5,13 @@
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
-# Mesa's EGL + DRI (llvmpipe), libOpenGL (PyOpenGL, the legacy path), OSMesa, and Xvfb for the window tests.
-SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6 xvfb xauth
-# Not every Mesa release still ships OSMesa (Mesa 25.1 removed it): that one may be missing.
-OPTIONAL_PACKAGES := libosmesa6
+# Mesa's EGL + DRI (llvmpipe), libOpenGL (PyOpenGL, the legacy path), OSMesa, Xvfb for the window tests,
+# Khronos' glslangValidator (the GLSL ES export's independent compiler) and Chromium (the web page's tests,
+# headless, WebGL2 through SwiftShader).
+SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6 xvfb xauth glslang-tools chromium
+# Not every Mesa release still ships OSMesa (Mesa 25.1 removed it): that one may be missing. Without
+# glslang-tools or chromium only their tests are skipped (each says why).
+OPTIONAL_PACKAGES := libosmesa6 glslang-tools chromium
 
 .PHONY: shots test bench sysdeps venv clean
 

@@ -16,11 +16,15 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "glsl", help="write the GLSL of every shader variant a scene uses, and variants.json (for porters)",
         description="Write, for every shader variant the scene's frame uses, its vertex and fragment GLSL "
-                    "exactly as compiled on this context (vN.vert, vN.frag: each compiles alone), and "
+                    "exactly as compiled on this context (vN.vert, vN.frag: each compiles alone; with "
+                    "--target es300 the same stages as GLSL ES 3.00), and "
                     f"DIR/{MANIFEST}: each variant's key, draws, vertex attributes and uniform blocks, and "
                     "each draw's raster state and uniform values (decoded and as block bytes).")
     p.add_argument("scene", help="scene file (.toml)")
     p.add_argument("-o", "--output", required=True, help="output folder (created if missing)")
+    p.add_argument("--target", choices=("330", "es300"), default="330",
+                   help="330: desktop GLSL 3.30 core, the strings compiled here (default); es300: GLSL ES 3.00 "
+                        "(WebGL2, OpenGL ES 3), the same stages with highp floats and ints")
     add_context_args(p)
     add_size_args(p)
     p.set_defaults(func=cmd_glsl)
@@ -51,7 +55,7 @@ def cmd_glsl(args) -> int:
     try:
         renderer = Renderer(ctx)
         try:
-            exported = export_glsl(renderer, scene, scene_name=shown(args.scene))
+            exported = export_glsl(renderer, scene, scene_name=shown(args.scene), target=args.target)
         finally:
             renderer.release()
     finally:

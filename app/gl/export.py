@@ -19,6 +19,7 @@ import numpy as np
 
 from ..scene import Scene
 from .renderer import POLYGON_MODES, Renderer, fragment_uniforms_gathered, uniform_blocks, vertex_layout
+from .variants import TARGETS, retarget
 
 # GL's names for the values the renderer hands moderngl.
 GL_MODES = {moderngl.TRIANGLES: "GL_TRIANGLES", moderngl.TRIANGLE_STRIP: "GL_TRIANGLE_STRIP",
@@ -48,7 +49,7 @@ CONVENTIONS = {
                 "transposed), so GLSL's `v * M` is D3D's row vector times matrix, v·M",
     "space": "lights, positions and normals in D3D's left-handed view space; the vertex stage maps D3D "
              "clip space to GL's (x shifted half a pixel, y mirrored, z from 0..w to -w..w)",
-    "bindings": "GLSL 330 has no binding qualifier: glUniformBlockBinding(program, index of name, binding); "
+    "bindings": "GLSL 330 and GLSL ES 300 have no binding qualifier: glUniformBlockBinding(program, index of name, binding); "
                 "attributes are bound by name (glGetAttribLocation)",
     "target": "the fragment stages are compiled for a fixed-point colour buffer (TARGET_CLAMPS 1): they leave "
               "saturation to it, as GL's RGBA8 does on write",
@@ -62,8 +63,11 @@ class Export:
     manifest: dict       # variants.json
 
 
-def export_glsl(renderer: Renderer, scene: Scene, draws=None, scene_name: str = "") -> Export:
-    """The shaders and variants.json of the frame `renderer.render(scene, draws=draws)` draws."""
+def export_glsl(renderer: Renderer, scene: Scene, draws=None, scene_name: str = "", target: str = "330") -> Export:
+    """The shaders and variants.json of the frame `renderer.render(scene, draws=draws)` draws; `target`
+    (TARGETS): "330" the strings compiled here, "es300" the same stages as GLSL ES 3.00 (variants.retarget)."""
+    if target not in TARGETS:
+        raise ValueError(f"target must be one of {tuple(TARGETS)}, got {target!r}")
     renderer.make_current()
     plan = renderer.plan(scene, draws=draws)
     blocks = uniform_blocks()
@@ -75,6 +79,8 @@ def export_glsl(renderer: Renderer, scene: Scene, draws=None, scene_name: str = 
         if variant is None:
             vid = f"v{len(variants) + 1}"
             vs, fs = renderer.program_sources(prog)
+            if target != "330":
+                vs, fs = retarget(vs, target), retarget(fs, target)
             files[f"{vid}.vert"], files[f"{vid}.frag"] = vs, fs
             used = [name for name in blocks if prog.get(name, None) is not None]
             variant = variants[prog.glo] = {
@@ -102,7 +108,8 @@ def export_glsl(renderer: Renderer, scene: Scene, draws=None, scene_name: str = 
     info = renderer.ctx.info
     t = scene.target
     manifest = {
-        "scene": scene_name, "gl_renderer": info.get("GL_RENDERER", "?"), "gl_version": info.get("GL_VERSION", "?"),
+        "scene": scene_name, "glsl": TARGETS[target].partition("\n")[0],
+        "gl_renderer": info.get("GL_RENDERER", "?"), "gl_version": info.get("GL_VERSION", "?"),
         "fragment_uniforms_gathered": fragment_uniforms_gathered(info),
         "target": {"width": t.width, "height": t.height, "clear_color": f"0x{t.clear:08X}",
                    "clear_rgba": [float(c) for c in plan.clear[:4]], "clear_depth": float(plan.clear[4]),

@@ -26,6 +26,12 @@ from ..d3d import FVF, RenderState
 from ..resources import SHADER_DIR
 
 GLSL_VERSION = "#version 330 core"
+# The GLSL dialects a variant can be written in (`glsl --target`, the web page): their first lines. GLSL ES
+# has no default float precision in the fragment stage and may default to mediump elsewhere; D3D9's
+# pipeline is float32 throughout (and the FLT_MAX guards need float32's range), so both stages ask for
+# highp floats and ints, which every GLSL ES 3.00 implementation provides in both stages.
+TARGETS = {"330": GLSL_VERSION,
+           "es300": "#version 300 es\nprecision highp float;\nprecision highp int;"}
 LIGHT_FUNCTIONS = {"directional": "directional_light", "point": "point_light", "spot": "spot_light"}
 LIGHT_TYPE_ORDER = ("directional", "point", "spot")     # slot order, and the codes the uber shader reads
 SOURCE_CODES = {"material": 0, "color1": 1, "color2": 2}
@@ -416,6 +422,15 @@ def per_pixel_values(key: VariantKey, varying_vec4s: int) -> tuple:
         copies.append(f"v_light[{k}] = vec4({', '.join(parts + ['0.0'] * (4 - len(parts)))});")
     vert = [f"flat out vec4 v_light[{n}];", f"#define LIGHT_COPIES {' '.join(copies)}"]
     return vert, [f"flat in vec4 v_light[{n}];"] + frag
+
+
+def retarget(source: str, target: str) -> str:
+    """An assembled stage (first line GLSL_VERSION) in another dialect of TARGETS: the shaders use only
+    what GLSL 3.30 core and GLSL ES 3.00 share, so the first lines are all that differ."""
+    head, sep, rest = source.partition("\n")
+    if head != GLSL_VERSION:
+        raise ValueError(f"not an assembled stage: first line {head!r}")
+    return TARGETS[target] + sep + rest
 
 
 @lru_cache(maxsize=None)

@@ -109,3 +109,23 @@ def test_no_context_is_one_line_exit_3_and_writes_no_file(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=120, env=env)
     assert p.returncode == 3 and "no headless OpenGL 3.3 context" in one_error_line(p.stderr)
     assert list(out.iterdir()) == []
+
+
+def test_target_es300_writes_the_same_variants_as_glsl_es(cli, tmp_path):
+    """Catches --target reaching only the files or only variants.json, an ES export that picks other
+    variants than the desktop one, and a changed default (330 stays the default)."""
+    rc, _, err = cli("glsl", STRIP_FAN, "-o", tmp_path / "gl", "--backend", "egl")
+    assert (rc, err) == (0, "")
+    rc, _, err = cli("glsl", STRIP_FAN, "-o", tmp_path / "es", "--backend", "egl", "--target", "es300")
+    assert (rc, err) == (0, "")
+    gl, es = (json.loads((tmp_path / d / "variants.json").read_text()) for d in ("gl", "es"))
+    assert (gl["glsl"], es["glsl"]) == ("#version 330 core", "#version 300 es")
+    assert gl["variants"] == es["variants"] and gl["draws"] == es["draws"]
+    for v in es["variants"]:
+        for f in v["files"].values():
+            desktop, ported = ((tmp_path / d / f).read_text() for d in ("gl", "es"))
+            assert desktop.startswith("#version 330 core\n")
+            assert ported == desktop.replace("#version 330 core\n", "#version 300 es\nprecision highp float;\n"
+                                                                     "precision highp int;\n", 1)
+    rc, _, err = cli("glsl", STRIP_FAN, "-o", tmp_path / "x", "--target", "es")
+    assert rc == 2 and "invalid choice: 'es'" in err
