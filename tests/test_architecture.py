@@ -13,8 +13,10 @@ APP = ROOT / "app"
 
 # Pipeline stages, lowest first. A module may import its own stage and any lower one; stages of the
 # same rank are siblings and may not import each other (the reference checks GL, so it must not use it).
+# web is a back end like gl (a scene in, a page out) that packs what gl packs and the lab's states, so it
+# sits above both and below the commands.
 RANK = {"files": 0, "resources": 0, "d3d": 1, "scene": 2, "gl": 3, "reference": 3, "compare": 4,
-        "diagnostics": 4, "bench": 5, "lab": 5, "device": 5, "cli": 6, "exercises": 6, "__main__": 7,
+        "diagnostics": 4, "bench": 5, "lab": 5, "device": 5, "web": 6, "cli": 7, "exercises": 7, "__main__": 8,
         "__init__": 0}   # app/__init__.py holds only the version
 
 

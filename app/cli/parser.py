@@ -11,10 +11,10 @@ import os
 import sys
 
 from .. import __version__
-from . import bench, check, diff, explain, glsl, lab, process, render
+from . import bench, check, diff, explain, glsl, lab, process, render, web
 from .common import UsageError
 
-COMMANDS = (render, check, process, glsl, diff, explain, lab, bench)   # the order of --help
+COMMANDS = (render, check, process, glsl, web, diff, explain, lab, bench)   # the order of --help
 
 
 class Parser(argparse.ArgumentParser):

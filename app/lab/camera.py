@@ -14,6 +14,7 @@ from ..scene import Block, HeightField, Scene
 
 ORBIT_RADIANS_PER_PIXEL = 0.005
 ZOOM_PER_WHEEL_STEP = 0.85
+PAN_PER_PIXEL = 0.0015           # of the eye-target distance
 FLY_SPEED = 0.5                  # of the starting eye-target distance, per second
 FAST = 4.0                       # Shift while flying
 GROUND_MARGIN = 0.02             # of the starting eye-target distance: how close the eye may come to the terrain
@@ -130,7 +131,7 @@ class CameraRig:
 
     def pan(self, dx_pixels: float, dy_pixels: float) -> None:
         _, r, u = self._axes()
-        scale = self.distance * 0.0015
+        scale = self.distance * PAN_PER_PIXEL
         delta = (-r * dx_pixels + u * dy_pixels) * scale
         self.eye = self.eye + delta
         self.at = self.at + delta

@@ -327,7 +327,7 @@ class LabState:
 
     # --- title and state line ----------------------------------------------------------------------
 
-    def _summary(self) -> list:
+    def summary(self) -> list:
         """The state in the order that matters: shade mode, lighting and lights first (the title)."""
         st = self.render_state
         on = [str(s.index) for s in self.lights if s.enabled]
@@ -345,13 +345,13 @@ class LabState:
     def title(self, fps: Optional[float] = None) -> str:
         """Short, so that a 640-pixel window shows it whole: shade mode, lighting, lights, fps, scene.
         The rest of the state is one key away (I: status())."""
-        parts = self._summary()[:3] + ([f"{fps:.0f} fps"] if fps is not None else [])
+        parts = self.summary()[:3] + ([f"{fps:.0f} fps"] if fps is not None else [])
         return f"{', '.join(parts)} - {Path(self.base.path).stem}"
 
     def status(self) -> str:
         """The whole state on one line (the I key), the camera as a [camera] table would give it."""
         eye, at = (", ".join(f"{float(x):.6g}" for x in v) for v in (self.rig.eye, self.rig.at))
-        return f"{Path(self.base.path).name}: {', '.join(self._summary())}; eye [{eye}], at [{at}]"
+        return f"{Path(self.base.path).name}: {', '.join(self.summary())}; eye [{eye}], at [{at}]"
 
 
 def _onoff(v) -> str:

@@ -1,0 +1,228 @@
+"""A scene as one self-contained WebGL2 page: the lab in a browser, with nothing installed.
+
+Everything the page draws is decided here, in Python, by the project's own pieces, and embedded: the
+shaders are the renderer's uber variants (variants.assemble, as GLSL ES 3.00: variants.retarget), which
+read the lab's run-time states (shade mode, lighting, specular, local viewer, normalize) from the Draw
+block instead of baking them in, so a key never needs a new program; the block bytes are the renderer's
+(lights_block per light slot, draw_block per draw); the meshes of every grid size and terrain the keys G
+and B reach are the lab's own (LabState builds them), with the lab's words for each. The page's script
+(page.js) only picks among them, sets the Draw block's state words, and after a camera move recomputes
+the view-dependent words (World·View, the normal matrix, the lights' view-space position and direction)
+in float64 as the renderer does.
+
+So the first frame is `render`'s frame (the same vertex bytes, block bytes and lighting code, D3D9's
+pixel centres and y mirror in the vertex stage), up to the uber variant against the specialised one and
+SwiftShader against llvmpipe: tests/web/ measures that in a real browser.
+"""
+from __future__ import annotations
+
+import base64
+import json
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+from .. import d3d
+from ..gl.export import GL_FORMATS
+from ..gl.renderer import (ATTRIBUTE_FORMATS, ATTRIBUTE_SIZES, DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_WORDS,
+                           LIGHTS_COUNT, LIGHTS_TYPES, LIGHTS_WORDS, draw_block, lights_block)
+from ..gl.variants import LIGHT_TYPE_ORDER, VariantKey, assemble, retarget
+from ..lab.camera import (FAR_MARGIN, ORBIT_RADIANS_PER_PIXEL, PAN_PER_PIXEL, ZOOM_PER_WHEEL_STEP, CameraRig,
+                          far_plane, scene_corners)
+from ..lab.keys import KEYS
+from ..lab.state import SHADE_CYCLE, LabState
+from ..scene import Scene
+
+HERE = Path(__file__).resolve().parent
+MAX_PAGE_BYTES = 64 * 2**20      # a page for a class's link, not a download: larger ones are refused
+TERRAIN_BLOCKS = 4               # B adds the lecture's four terrain blocks one by one
+SHADES = ("flat", "gouraud", "phong", "perpixel")
+# The render states a page's script reads per draw (the keys override some of them, as the lab does).
+STATE_FIELDS = ("shademode", "lighting", "specularenable", "specular_model", "localviewer", "normalizenormals",
+                "fillmode", "cullmode", "zenable", "zwriteenable", "zfunc")
+# The lab's key lines the page offers (keys.py's labels); its other keys need Python or desktop GL.
+PAGE_KEYS = ("left drag", "right drag", "wheel", "R", "M", "L", "1 .. 8", "C", "V", "N", "G", "B",
+             "Shift+B, Backspace")
+
+
+class PageError(ValueError):
+    """A scene the page cannot draw as `render` does, or a page too large (one line)."""
+
+
+def _b64(data: bytes) -> str:
+    return base64.b64encode(data).decode("ascii")
+
+
+def _attributes(draw) -> tuple:
+    """(stride, [[GLSL name, size, GL type, normalized, offset]]) of the draw's FVF bytes, as the
+    renderer's vertex_layout binds them (the script skips an attribute its program does not declare)."""
+    out, offset = [], 0
+    for field in draw.vertices.dtype.names:
+        fmt, name = ATTRIBUTE_FORMATS[field]
+        if field == "position" and draw.fvf.rhw:
+            fmt = "4f"
+        size, gl_type, normalized = GL_FORMATS[fmt]
+        out.append([name, size, gl_type, normalized, offset])
+        offset += ATTRIBUTE_SIZES[fmt]
+    return draw.vertices.dtype.itemsize, out
+
+
+def _programs(draws) -> tuple:
+    """({program id: {vs, fs}}, {FVF name: {shade mode: program id}}): the uber variant of every FVF of
+    the page's draws under every shade mode, as GLSL ES 3.00."""
+    programs, by_source, table = {}, {}, {}
+    for draw in draws:
+        if draw.fvf.name in table:
+            continue
+        table[draw.fvf.name] = {}
+        for shade in SHADES:
+            key = VariantKey.for_draw(draw.fvf, draw.render_state.updated(shademode=shade), [], uber=True)
+            vs, fs = (retarget(assemble(key, stage, target_clamps=True).strip(), "es300") for stage in ("vert", "frag"))
+            pid = by_source.setdefault((vs, fs), f"p{len(by_source) + 1}")
+            programs[pid] = {"label": key.label, "vs": vs, "fs": fs}
+            table[draw.fvf.name][shade] = pid
+    return programs, table
+
+
+def _configs(scene: Scene) -> tuple:
+    """The grid sizes and terrains G and B reach from the scene, as the lab makes them: ({config id:
+    {draws: [draw ids], words: the lab's words for them, next: {key: [config id, the lab's line]}}},
+    [the distinct Draws, in first-use order]). The draws carry the scene's own render states; the keys'
+    overrides are the script's."""
+    state = LabState(scene)
+    draws, draw_ids, configs = [], {}, {}
+
+    def ident(s: LabState) -> tuple:
+        return s.grid, 0 if s.terrain is None else len(s.terrain.blocks)
+
+    def copy_at(where: tuple) -> LabState:
+        s = LabState(scene)
+        grid, blocks = where
+        if grid is not None:
+            s.set_grid(grid)
+        for _ in range(blocks):
+            s.add_block()
+        return s
+
+    todo, seen = deque([ident(state)]), set()
+    while todo:
+        where = todo.popleft()
+        if where in seen:
+            continue
+        seen.add(where)
+        s = copy_at(where)
+        ids = []
+        for d in s.frame_draws()[0]:
+            k = (d.primitive, d.fvf.name, d.vertices.tobytes(), None if d.indices is None else d.indices.tobytes(),
+                 d.world.tobytes(), d.render_state)
+            if k not in draw_ids:
+                draw_ids[k] = len(draws)
+                draws.append(d)
+            ids.append(draw_ids[k])
+        cid = f"c{len(configs)}"
+        configs[where] = {"id": cid, "draws": ids, "words": s.summary()[7:], "next": {}}
+        moves = {"G": ("cycle_grid", 1), "shift+G": ("cycle_grid", -1), "B": ("add_block",),
+                 "shift+B": ("clear_terrain",)}
+        for key, (method, *args) in moves.items():
+            if method == "add_block" and where[1] >= TERRAIN_BLOCKS:
+                configs[where]["next"][key] = [None, f"the page holds the terrain's first {TERRAIN_BLOCKS} blocks"]
+                continue
+            t = copy_at(where)
+            line = getattr(t, method)(*args)
+            configs[where]["next"][key] = [ident(t), line]
+            todo.append(ident(t))
+    ids = {where: c.pop("id") for where, c in configs.items()}
+    for c in configs.values():
+        c["next"] = {k: [None if w is None else ids[w], line] for k, (w, line) in c["next"].items()}
+    return {ids[where]: c for where, c in configs.items()}, draws
+
+
+def _light_slots(scene: Scene) -> list:
+    """Every light slot the keys reach (the scene's, and D3D9's default light in slots 0..7 it leaves
+    unset), each with its Lights block record for the scene's view (lights_block) and its world-space
+    position and direction, for the script to move after a camera move."""
+    slots = {s.index: s for s in scene.lights}
+    for i in range(8):
+        slots.setdefault(i, d3d.LightSlot(index=i, enabled=False, light=d3d.DEFAULT_LIGHT))
+    out = []
+    for i in sorted(slots):
+        s = slots[i]
+        record = lights_block([d3d.to_view(s.light, scene.view, s.index)])[: 4 * LIGHT_WORDS]
+        out.append({"index": s.index, "enabled": bool(s.enabled), "type": s.light.type, "record": _b64(record),
+                    "position": [float(x) for x in s.light.position],
+                    "direction": [float(x) for x in s.light.direction]})
+    return out
+
+
+def _matrix(m) -> list:
+    return [float(x) for x in np.asarray(m, np.float64).reshape(16)]
+
+
+def page_data(scene: Scene, name: str = "") -> dict:
+    """Everything the page's script needs, as JSON (binary data in base64)."""
+    for item in scene.items:
+        if item.render_state.fillmode != "solid":
+            raise PageError(f"{name or scene.path}: [{item.where}] fillmode {item.render_state.fillmode!r}: "
+                            "WebGL2 fills only solid triangles (it has no glPolygonMode); use fillmode = \"solid\"")
+    size = (scene.target.width, scene.target.height)
+    configs, draws = _configs(scene)
+    meshes, total = [], 0
+    for d in draws:
+        stride, attributes = _attributes(d)
+        vertices = _b64(d.vertices.tobytes())
+        indices = None if d.indices is None else _b64(d.indices.astype("<u2").tobytes())
+        total += len(vertices) + len(indices or "")
+        if total > MAX_PAGE_BYTES:
+            raise PageError(f"{name or scene.path}: the page would be over {MAX_PAGE_BYTES // 2**20} MiB of vertex "
+                            f"and index data ({len(draws)} meshes with the grid sizes and terrain blocks of G and B); "
+                            "use fewer or smaller [[draw]] and [[block]] tables")
+        meshes.append({"where": d.where, "fvf": d.fvf.name, "rhw": bool(d.fvf.rhw), "primitive": d.primitive,
+                       "count": d.index_count, "stride": stride, "attributes": attributes,
+                       "vertices": vertices, "indices": indices, "world": _matrix(d.world),
+                       "draw": _b64(draw_block(scene, d, d.world @ scene.view, size)),
+                       "state": {f: getattr(d.render_state, f) for f in STATE_FIELDS}})
+    programs, program_of = _programs(draws)
+    rig = CameraRig.from_scene(scene)
+    corners = scene_corners(scene)
+    clear = d3d.d3dcolor_to_rgba([scene.target.clear])[0]
+    far = far_plane(scene.projection)
+    help_lines = {k.label: k.help for k in KEYS}
+    return {
+        "scene": Path(scene.path).stem, "name": name or str(scene.path),
+        "width": size[0], "height": size[1], "clear": [float(c) for c in clear], "clear_z": float(scene.target.clear_z),
+        "state": {f: getattr(scene.render_state, f) for f in STATE_FIELDS},
+        "shade_cycle": list(SHADE_CYCLE), "max_active_lights": d3d.MAX_ACTIVE_LIGHTS,
+        "light_types": list(LIGHT_TYPE_ORDER),
+        "layout": {"light_words": LIGHT_WORDS, "light_field": LIGHT_FIELD, "lights_types": LIGHTS_TYPES,
+                   "lights_count": LIGHTS_COUNT, "lights_words": LIGHTS_WORDS, "draw_words": DRAW_WORDS,
+                   "draw_field": DRAW_FIELD},
+        "programs": programs, "program_of": program_of, "meshes": meshes, "configs": configs, "config": "c0",
+        "lights": _light_slots(scene),
+        "camera": {"eye": [float(x) for x in rig.eye], "at": [float(x) for x in rig.at],
+                   "up": [float(x) for x in rig.up], "view": _matrix(scene.view),
+                   "far": far if np.isfinite(far) else None,
+                   "corners": None if corners is None else [[float(x) for x in c] for c in corners],
+                   "orbit_per_pixel": ORBIT_RADIANS_PER_PIXEL, "zoom_per_step": ZOOM_PER_WHEEL_STEP,
+                   "pan_per_pixel": PAN_PER_PIXEL, "far_margin": FAR_MARGIN, "flt_epsilon": d3d.FLT_EPSILON},
+        "keys": [[label, help_lines[label]] for label in PAGE_KEYS],
+    }
+
+
+def build_page(scene: Scene, name: str = "") -> str:
+    """The page's HTML: page.html with the scene's data and page.js inlined (no other file, no network)."""
+    data = json.dumps(page_data(scene, name), separators=(",", ":"), allow_nan=False)
+    data = data.replace("<", "\\u003c")          # "<" occurs only inside strings: no "</script>" in the data
+    template = (HERE / "page.html").read_text(encoding="utf-8")
+    script = (HERE / "page.js").read_text(encoding="utf-8")
+    html = (template.replace("{{TITLE}}", _html_text(Path(scene.path).stem))
+            .replace("{{DATA}}", data).replace("{{SCRIPT}}", script))
+    if len(html.encode("utf-8")) > MAX_PAGE_BYTES:
+        raise PageError(f"{name or scene.path}: the page would be {len(html) / 2**20:.1f} MiB, over "
+                        f"{MAX_PAGE_BYTES // 2**20} MiB; use fewer or smaller [[draw]] and [[block]] tables")
+    return html
+
+
+def _html_text(s: str) -> str:
+    return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+

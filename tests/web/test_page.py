@@ -1,0 +1,278 @@
+"""`web SCENE -o OUT.html` in a real browser: Debian's Chromium, headless, WebGL2 on SwiftShader, one
+browser for the module (tests/web/chromium.py). Each page's frame is read back from its render target
+(readPixels, rows top first, as Renderer.render returns them) and compared with `render` (llvmpipe).
+
+Tolerance, measured with tests/tools/measure_web_fuzz.py as the goldens' is (assets/golden/README.md):
+every scene has thousands of pixels 1 LSB apart (two compilers' float32 rounding: SwiftShader against
+llvmpipe, the uber variant against the specialised one), so max_diff = 1 + 1; over that only
+rasterisation flips, single pixels on triangle edges taking the neighbouring triangle's colour (on the
+silhouettes; with flat shading also on inner edges, where neighbours differ): max_pixels is twice the
+most measured over max_diff, + 2.
+"""
+from __future__ import annotations
+
+import base64
+
+import numpy as np
+import pytest
+
+from app.compare.diff import compare
+from app.d3d import view_lights
+from app.gl.renderer import draw_block, lights_block
+from app.gl.variants import slot_order
+from app.lab.state import LabState
+from app.resources import ROOT
+from app.scene import frame_draws, load_scene
+from app.web import build_page
+
+from chromium import CHROMIUM, Browser
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (Debian: apt-get install chromium)")
+
+SCENES = ROOT / "assets" / "scenes"
+MAX_DIFF = 2
+# Pixels over MAX_DIFF, the most measured (tests/tools/measure_web_fuzz.py, Chromium 156, SwiftShader,
+# against llvmpipe on Mesa 22): silhouette flips, and with flat shading inner-edge flips too.
+MEASURED = {"lab/blocks_flat": 481, "lab/blocks_gouraud": 20, "lab/blocks_perpixel": 20,
+            "lab/heightmap_gouraud": 28, "lab/terrain_flat": 678, "lab/terrain_gouraud": 23,
+            "lab/terrain_perpixel": 27, "lights/directional": 8, "lights/point": 8, "lights/spot": 8,
+            "lights/spot_gouraud": 8, "states/projective_world": 0, "states/sources_reflect_nonlocal": 8,
+            "states/unlit_strip_fan": 0, "states/xyzrhw": 0}
+SHIPPED = sorted(p for d in ("lab", "lights", "states") for p in (SCENES / d).glob("*.toml"))
+
+
+def name_of(path) -> str:
+    return f"{path.parent.name}/{path.stem}"
+
+
+def max_pixels(name: str) -> int:
+    return 2 * MEASURED[name] + 2
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with Browser(timeout=180) as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    """path -> the page of that scene (written once per module)."""
+    folder, made = tmp_path_factory.mktemp("pages"), {}
+
+    def page(path, scene=None):
+        if path not in made:
+            out = folder / f"{path.parent.name}-{path.stem}.html"
+            out.write_text(build_page(scene or load_scene(path)), encoding="utf-8")
+            made[path] = out
+        return made[path]
+    return page
+
+
+def open_page(browser, file, query="?bare", **kw):
+    page = browser.page(file.as_uri() + query, **kw)
+    page.wait("window.d3d9gl")
+    error = page.eval("window.d3d9gl.error || null")
+    assert error is None, error
+    return page
+
+
+def frame(page, scene) -> np.ndarray:
+    data = base64.b64decode(page.eval("d3d9gl.frame()"))
+    return np.frombuffer(data, np.uint8).reshape(scene.target.height, scene.target.width, 4)
+
+
+def assert_close(actual, expected, name, what=""):
+    r = compare(actual, expected, MAX_DIFF)
+    assert r.differing_pixels <= max_pixels(name), (
+        f"{name}{what}: {r.differing_pixels} pixels differ by more than {MAX_DIFF} (max {r.max_difference}), "
+        f"allowed {max_pixels(name)}")
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=name_of)
+def test_first_frame_equals_render(browser, pages, renderer, path):
+    """Catches anything that moves pixels between the page and `render`: D3D9's pixel centres or y
+    mirror lost, a D3DCOLOR read as RGBA, a vertex attribute at the wrong offset, a block member at the
+    wrong word, the clear colour or depth, cull/depth state, flat shading from the wrong vertex (the
+    reordered indices where WEBGL_provoking_vertex is missing), an index buffer bound into another
+    draw's vertex array (which drew the smaller blocks of lab/blocks_* with the wrong triangles)."""
+    scene = load_scene(path)
+    page = open_page(browser, pages(path))
+    try:
+        assert_close(frame(page, scene), renderer.render(scene), name_of(path))
+    finally:
+        page.close()
+
+
+def test_blocks_are_the_renderers_bytes(browser, pages):
+    """The page's Lights block (its lights in slot order, their types and count) and each draw's Draw
+    block (with the uber variant's state words) are the renderer's bytes exactly, before any key or
+    camera move. Catches slot order by index instead of by type, a light record at the wrong offset, a
+    state word of the Draw block written from the wrong state or at the wrong word."""
+    path = SCENES / "states" / "sources_reflect_nonlocal.toml"     # point, spot and directional lights
+    scene = load_scene(path)
+    page = open_page(browser, pages(path))
+    try:
+        lights = base64.b64decode(page.eval("d3d9gl.lightsBlock()"))
+        assert lights == lights_block(slot_order(view_lights(scene.lights, scene.view)))
+        size = (scene.target.width, scene.target.height)
+        for i, d in enumerate(frame_draws(scene)):
+            got = base64.b64decode(page.eval(f"d3d9gl.drawBlock({i})"))
+            assert got == draw_block(scene, d, d.world @ scene.view, size), d.where
+    finally:
+        page.close()
+
+
+# Key presses as the keyboard sends them (code, key, shift), in the lab's names.
+KEYS = {"M": ("KeyM", "m", False), "shift+M": ("KeyM", "M", True), "L": ("KeyL", "l", False),
+        "C": ("KeyC", "c", False), "V": ("KeyV", "v", False), "N": ("KeyN", "n", False),
+        "G": ("KeyG", "g", False), "B": ("KeyB", "b", False), "shift+B": ("KeyB", "B", True),
+        **{str(i): (f"Digit{i}", str(i), False) for i in range(1, 9)}}
+
+
+def lab_frame(renderer, state: LabState) -> np.ndarray:
+    draws, upload = state.frame_draws()
+    return renderer.render(state.scene(), upload=upload, draws=draws)
+
+
+def test_keys_change_the_frame_as_the_lab_does(browser, pages, renderer):
+    """After each real key press the page's words are the lab's (LabState.summary, the lab's title) and
+    its frame is `render` of the scene with that state changed (LabState.scene and its draws). Catches a
+    key wired to the wrong state, a light slot off by one or D3D9's default light missing in an unset
+    slot, lighting or specular not reaching the Draw block, flat shading after M drawn from the last
+    vertex, G's meshes or B's terrain blocks not the lab's, and panel words that drift from the lab's."""
+    path = SCENES / "lab" / "terrain_gouraud.toml"
+    scene = load_scene(path)
+    state = LabState(scene)
+    page = open_page(browser, pages(path))
+    page.eval("document.getElementById('frame').focus()")
+    tolerance = {"flat": "lab/terrain_flat", "gouraud": "lab/terrain_gouraud", "perpixel": "lab/terrain_perpixel"}
+    try:
+        for key in ("L", "L", "1", "4", "C", "V", "N", "M", "M", "G", "G", "B", "B", "shift+M", "shift+B"):
+            page.key(*KEYS[key])
+            line = state.on_key(key)
+            words = page.eval("d3d9gl.words()")
+            assert words == state.summary(), key
+            title, _, log = page.eval("d3d9gl.panel()")
+            assert title.startswith(", ".join(state.summary()[:3]) + ", ") or title == state.title(), key
+            assert log == line, key
+            shade = state.render_state.shademode
+            assert_close(frame(page, state.scene()), lab_frame(renderer, state), tolerance[shade], f" after {key}")
+    finally:
+        page.close()
+
+
+def test_mouse_orbit_pan_and_zoom_move_the_camera_as_render_sees_it(browser, pages, renderer):
+    """Real mouse drags and a wheel turn move the page's camera; its frame then is `render` with that
+    eye, target and up (the view the lab's scene() builds). Catches the view-dependent words the page
+    recomputes after a move (World·View transposed, the normal matrix, the lights' view-space position
+    and direction) in the wrong order or layout, and a drag or wheel that moves nothing."""
+    path = SCENES / "lights" / "spot.toml"
+    scene = load_scene(path)
+    page = open_page(browser, pages(path))
+    try:
+        before = page.eval("d3d9gl.camera()")
+        page.mouse("mousePressed", 100, 100, button="left", clickCount=1)
+        page.mouse("mouseMoved", 140, 90, button="left", buttons=1)
+        page.mouse("mouseReleased", 140, 90, button="left", clickCount=1)
+        page.mouse("mousePressed", 100, 100, button="right", clickCount=1)
+        page.mouse("mouseMoved", 90, 110, button="right", buttons=2)
+        page.mouse("mouseReleased", 90, 110, button="right", clickCount=1)
+        page.mouse("mouseWheel", 100, 100, button="none", deltaX=0, deltaY=-100)
+        cam = page.eval("d3d9gl.camera()")
+        assert cam["moved"] and cam["eye"] != before["eye"] and cam["at"] != before["at"]
+        state = LabState(scene)
+        state.rig.eye, state.rig.at, state.rig.up = (np.array(cam[k], np.float64) for k in ("eye", "at", "up"))
+        state.moved = True
+        moved = state.scene()
+        assert not np.array_equal(moved.view, scene.view)
+        assert_close(frame(page, moved), renderer.render(moved), "lights/spot", " after orbit, pan and zoom")
+    finally:
+        page.close()
+
+
+def test_bare_page_screenshot_is_the_frame(browser, pages):
+    """With ?bare a screenshot of the scene's size at the top-left is the frame, 1:1. Catches the canvas
+    shown mirrored (the target's row 0 is D3D's top row), scaled, offset by a margin or the panel."""
+    from io import BytesIO
+
+    from PIL import Image
+    path = SCENES / "states" / "unlit_strip_fan.toml"
+    scene = load_scene(path)
+    w, h = scene.target.width, scene.target.height
+    page = open_page(browser, pages(path), width=w + 40, height=h + 40)
+    try:
+        img = frame(page, scene)
+        shot = np.asarray(Image.open(BytesIO(page.screenshot(w, h))).convert("RGB"))
+        assert np.array_equal(shot, img[..., :3])
+        assert page.eval("getComputedStyle(document.getElementById('panel')).display") == "none"
+    finally:
+        page.close()
+
+
+def test_the_panel_without_bare_shows_the_labs_title_and_fps(browser, pages):
+    """Catches a panel hidden outside ?bare, title words other than the lab's, and no fps."""
+    path = SCENES / "lab" / "blocks_gouraud.toml"
+    state = LabState(load_scene(path))
+    page = open_page(browser, pages(path), query="")
+    try:
+        page.wait("document.getElementById('title').textContent.includes(' fps - ')", timeout=60)
+        title, words, _ = page.eval("d3d9gl.panel()")
+        head, _, tail = title.partition(" fps - ")
+        assert tail == "blocks_gouraud" and head.rsplit(", ", 1)[0] == ", ".join(state.summary()[:3])
+        assert float(head.rsplit(", ", 1)[1]) > 0
+        assert words == ", ".join(state.summary())
+        assert page.eval("getComputedStyle(document.getElementById('panel')).display") != "none"
+    finally:
+        page.close()
+
+
+def test_without_webgl2_the_page_says_so_in_one_line(browser, pages):
+    """Catches a blank page (or a script error) where the browser has no WebGL2."""
+    path = SCENES / "states" / "xyzrhw.toml"
+    no_webgl2 = ("const get = HTMLCanvasElement.prototype.getContext;"
+                 "HTMLCanvasElement.prototype.getContext = function (kind, ...rest) {"
+                 "  return kind === 'webgl2' ? null : get.call(this, kind, ...rest); };")
+    page = browser.page(pages(path).as_uri(), before=no_webgl2)
+    try:
+        page.wait("window.d3d9gl")
+        text = page.eval("document.body.innerText").strip()
+        assert text.splitlines() == [page.eval("d3d9gl.error")] and "WebGL2" in text
+    finally:
+        page.close()
+
+
+def test_the_page_loads_nothing_but_itself(browser, pages):
+    """One self-contained file: catches a script, style, font or image fetched from anywhere (a CDN,
+    a file beside the page)."""
+    path = SCENES / "lab" / "blocks_flat.toml"
+    html = pages(path).read_text(encoding="utf-8")
+    for needle in ("http://", "https://", "src=", "<link", "@import", "url("):
+        assert needle not in html.lower(), needle
+    browser.events.clear()
+    page = browser.page(pages(path).as_uri() + "?bare")
+    try:
+        browser.call("Network.enable", page.session)
+        page.eval("location.reload()")
+        page.wait("window.d3d9gl && document.readyState === 'complete'")
+        page.eval("d3d9gl.frame().length")
+        urls = [e["params"]["request"]["url"] for e in browser.events
+                if e.get("method") == "Network.requestWillBeSent"]
+        assert urls and all(u.split("?")[0] == pages(path).as_uri() for u in urls), urls
+    finally:
+        page.close()
+
+
+def test_a_scene_sized_on_the_command_line_draws_at_that_size(browser, pages, renderer, tmp_path):
+    """Catches a page that keeps the file's [target] size (canvas, target or pixel offsets) when
+    --width/--height changed it."""
+    path = SCENES / "lights" / "point.toml"
+    scene = load_scene(path).with_size(200, 150)
+    out = tmp_path / "small.html"
+    out.write_text(build_page(scene), encoding="utf-8")
+    page = open_page(browser, out)
+    try:
+        assert_close(frame(page, scene), renderer.render(scene), "lights/point", " at 200x150")
+    finally:
+        page.close()
+
