@@ -1,8 +1,9 @@
 // The page's script (app/web/page.py embeds it with the scene's data): draws the scene with WebGL2 the
 // way app/gl/renderer.py draws it, and takes the lab's keys and mouse.
 //
-// Nothing about the lighting is decided here. The programs are the renderer's uber variants; the Draw
-// and Lights block bytes are the renderer's (draw_block, lights_block), copied as they are while the
+// Nothing about the lighting is decided here. The programs are the renderer's variants for every state
+// the keys reach, looked up in a table made in Python (app/web/page.py: _programs); the Draw and Lights
+// block bytes are the renderer's (draw_block, lights_block), copied as they are while the
 // camera stays where the scene put it; the meshes of every grid size and terrain are the lab's. The
 // script sets the Draw block's state words the keys change (as draw_block writes them for those
 // states), puts the enabled lights' records in slot order, and, after a camera move, recomputes in
@@ -55,21 +56,29 @@
     if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(label + ": " + gl.getShaderInfoLog(s));
     return s;
   }
-  function program(id) {
-    let p = programs[id];
+  const P = DATA.programs, head = (i) => P.heads[i].map((k) => P.lines[k]).join("\n");
+  function program(vid) {
+    let p = programs[vid];
     if (p) return p;
-    const src = DATA.programs[id];
+    const [vh, fh] = P.variants[vid], vs = head(vh) + P.tails.vert, fs = head(fh) + P.tails.frag;
+    const label = vs.split("\n").find((l) => l.startsWith("// variant: "));
     p = gl.createProgram();
-    gl.attachShader(p, shader(gl.VERTEX_SHADER, src.vs, src.label));
-    gl.attachShader(p, shader(gl.FRAGMENT_SHADER, src.fs, src.label));
+    gl.attachShader(p, shader(gl.VERTEX_SHADER, vs, label));
+    gl.attachShader(p, shader(gl.FRAGMENT_SHADER, fs, label));
     gl.linkProgram(p);
-    if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(src.label + ": " + gl.getProgramInfoLog(p));
+    if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(label + ": " + gl.getProgramInfoLog(p));
     [["Lights", 0], ["Draw", 1]].forEach(([name, binding]) => {
       const index = gl.getUniformBlockIndex(p, name);
       if (index !== gl.INVALID_INDEX) gl.uniformBlockBinding(p, index, binding);
     });
-    p.id = id;
-    return (programs[id] = p);
+    p.id = vid;
+    return (programs[vid] = p);
+  }
+  // The variant of mesh i under render state st with these lights on: "class|shademode|LCVN|counts".
+  function variantOf(i, st, counts) {
+    const bit = (v) => (v ? "1" : "0");
+    return P.table[P.classes[i] + "|" + st.shademode + "|" + bit(st.lighting) + bit(st.specularenable) +
+                   bit(st.localviewer) + bit(st.normalizenormals) + "|" + counts];
   }
 
   // --- meshes: FVF bytes and 16-bit indices as the scene holds them, one Draw block each -----------
@@ -217,6 +226,7 @@
     const line = act();
     if (line) log = line;
     dirty = true;
+    showPanel();
     return line;
   }
 
@@ -383,6 +393,7 @@
     gl.bindBuffer(gl.UNIFORM_BUFFER, lightsUbo);
     gl.bufferData(gl.UNIFORM_BUFFER, lightsBlock(), gl.DYNAMIC_DRAW);
     gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, lightsUbo);
+    const counts = DATA.light_types.map((t) => slots.filter((s) => s.enabled && s.type === t).length).join("");
     for (const id of DATA.configs[config].draws) {
       const m = meshes[id], st = drawState(m);
       if (st.cullmode === "none") gl.disable(gl.CULL_FACE);
@@ -395,7 +406,7 @@
       const flat = st.shademode === "flat", list = flat && !provoking;
       if (provoking) provoking.provokingVertexWEBGL(flat ? provoking.FIRST_VERTEX_CONVENTION_WEBGL
                                                          : provoking.LAST_VERTEX_CONVENTION_WEBGL);
-      const p = program(DATA.program_of[m.fvf][st.shademode]);
+      const p = program(variantOf(id, st, counts));
       drawBlock(m, st);
       gl.useProgram(p);
       gl.bindBufferBase(gl.UNIFORM_BUFFER, 1, m.ubo);
@@ -466,16 +477,24 @@
     if (steps) { zoom(steps); dirty = true; }
   }, { passive: false });
 
-  let frames = 0, since = performance.now();
-  function tick(now) {
-    draw();                              // every frame, as the lab does: the fps is the page's frame rate
-    frames++;
-    if (now - since >= 1000) { fps = (1000 * frames) / (now - since); frames = 0; since = now; }
+  // A frame is drawn when something changed (not on every animation frame, as the lab's window does:
+  // a page left open should not keep a laptop busy); the fps shown is the rate its frames allow, each
+  // timed until it is done (a 1-pixel read of the canvas waits for it).
+  const px = new Uint8Array(4);
+  function timedDraw() {
+    const t0 = performance.now();
+    draw();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    const ms = Math.max(performance.now() - t0, 0.01);
+    fps = fps === null ? 1000 / ms : 0.7 * fps + 300 / ms;
+  }
+  function tick() {
+    if (dirty) timedDraw();
     showPanel();
     requestAnimationFrame(tick);
   }
   resetCamera();
-  draw();
+  timedDraw();
   showPanel();
   requestAnimationFrame(tick);
 
@@ -487,17 +506,22 @@
     wheel: (steps) => { zoom(steps); dirty = true; },
     frame: () => { draw(); return base64(read()); },
     words: () => words(),
+    sources: (i) => {                    // the vertex and fragment source mesh i of the frame is drawn with
+      const id = DATA.configs[config].draws[i], st = drawState(meshes[id]);
+      const counts = DATA.light_types.map((t) => slots.filter((s) => s.enabled && s.type === t).length).join("");
+      const [vh, fh] = P.variants[variantOf(id, st, counts)];
+      return [head(vh) + P.tails.vert, head(fh) + P.tails.frag];
+    },
     title: () => title(null),
     panel: () => [el("title").textContent, el("state").textContent, el("log").textContent],
     camera: () => ({ eye: rig.eye, at: rig.at, up: rig.up, moved: rig.moved }),
     lightsBlock: () => base64(lightsBlock()),
     drawBlock: (i) => { draw(); return base64(meshes[DATA.configs[config].draws[i]].block); },
     bench: (n) => {                      // frames per second drawing n frames, each waited for
-      const px = new Uint8Array(4), t0 = performance.now();
+      const t0 = performance.now();
       for (let i = 0; i < n; i++) {
         cameraKey = null;                // a moving camera's cost: every block rewritten
         draw();
-        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
         gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
       }
       return (1000 * n) / (performance.now() - t0);

@@ -1,22 +1,21 @@
 """A scene as one self-contained WebGL2 page: the lab in a browser, with nothing installed.
 
 Everything the page draws is decided here, in Python, by the project's own pieces, and embedded: the
-shaders are the renderer's uber variants (variants.assemble, as GLSL ES 3.00: variants.retarget), which
-read the lab's run-time states (shade mode, lighting, specular, local viewer, normalize) from the Draw
-block instead of baking them in, so a key never needs a new program; the block bytes are the renderer's
-(lights_block per light slot, draw_block per draw); the meshes of every grid size and terrain the keys G
-and B reach are the lab's own (LabState builds them), with the lab's words for each. The page's script
-(page.js) only picks among them, sets the Draw block's state words, and after a camera move recomputes
-the view-dependent words (World·View, the normal matrix, the lights' view-space position and direction)
-in float64 as the renderer does.
+shader variants of every state the keys reach (VariantKey.for_draw and variants.assemble, as GLSL ES
+3.00: variants.retarget), looked up by the script in a table; the block bytes (lights_block per light
+slot, draw_block per draw); the meshes of every grid size and terrain G and B reach, with the lab's
+words for each (LabState builds them). The script (page.js) only picks among them, sets the Draw
+block's state words, and after a camera move recomputes the view-dependent words (World·View, the
+normal matrix, the lights' view-space position and direction) in float64 as the renderer does.
 
 So the first frame is `render`'s frame (the same vertex bytes, block bytes and lighting code, D3D9's
-pixel centres and y mirror in the vertex stage), up to the uber variant against the specialised one and
-SwiftShader against llvmpipe: tests/web/ measures that in a real browser.
+pixel centres and y mirror in the vertex stage), up to SwiftShader against llvmpipe: tests/web/
+measures that in a real browser.
 """
 from __future__ import annotations
 
 import base64
+import itertools
 import json
 from collections import deque
 from pathlib import Path
@@ -38,6 +37,8 @@ HERE = Path(__file__).resolve().parent
 MAX_PAGE_BYTES = 64 * 2**20      # a page for a class's link, not a download: larger ones are refused
 TERRAIN_BLOCKS = 4               # B adds the lecture's four terrain blocks one by one
 SHADES = ("flat", "gouraud", "phong", "perpixel")
+TOGGLED = ("shademode", "lighting", "specularenable", "localviewer", "normalizenormals")   # by M, L, C, V, N
+LIBRARY_LINE = "\n#line 1 1\n"         # where variants.assemble puts the lighting library after the #defines
 # The render states a page's script reads per draw (the keys override some of them, as the lab does).
 STATE_FIELDS = ("shademode", "lighting", "specularenable", "specular_model", "localviewer", "normalizenormals",
                 "fillmode", "cullmode", "zenable", "zwriteenable", "zfunc")
@@ -68,21 +69,47 @@ def _attributes(draw) -> tuple:
     return draw.vertices.dtype.itemsize, out
 
 
-def _programs(draws) -> tuple:
-    """({program id: {vs, fs}}, {FVF name: {shade mode: program id}}): the uber variant of every FVF of
-    the page's draws under every shade mode, as GLSL ES 3.00."""
-    programs, by_source, table = {}, {}, {}
+def _programs(draws, slots) -> dict:
+    """The specialised variants every key press can ask for, as the renderer assembles them (GLSL ES
+    3.00): {"classes": per draw, its class (FVF and the render states no key changes), "table": {"class|
+    shademode|LCVN|d p s counts of enabled lights by type": variant}, "variants": [[vertex head, fragment
+    head]] (indexes into "heads"), "heads": the distinct first parts of the stages (version, the variant's
+    #defines), each as indexes into "lines" (its lines, joined by newlines), "tails": {"vert", "frag"}: the
+    rest (the lighting library and the stage file), the same for every variant}.
+
+    A variant here evaluates every enabled light (guards on, nothing dropped): exactly what the renderer's
+    variant of the draw computes, which leaves out only lights and terms it proved add exactly zero
+    (variants.py), so one key per state serves every camera position."""
+    counts = {t: sum(1 for s in slots if s["type"] == t) for t in LIGHT_TYPE_ORDER}
+    triples = [c for c in itertools.product(*(range(counts[t] + 1) for t in LIGHT_TYPE_ORDER))
+               if sum(c) <= d3d.MAX_ACTIVE_LIGHTS]
+    classes, per_draw = {}, []
     for draw in draws:
-        if draw.fvf.name in table:
-            continue
-        table[draw.fvf.name] = {}
-        for shade in SHADES:
-            key = VariantKey.for_draw(draw.fvf, draw.render_state.updated(shademode=shade), [], uber=True)
-            vs, fs = (retarget(assemble(key, stage, target_clamps=True).strip(), "es300") for stage in ("vert", "frag"))
-            pid = by_source.setdefault((vs, fs), f"p{len(by_source) + 1}")
-            programs[pid] = {"label": key.label, "vs": vs, "fs": fs}
-            table[draw.fvf.name][shade] = pid
-    return programs, table
+        base = draw.render_state.updated(**{f: getattr(d3d.RenderState(), f) for f in TOGGLED})
+        per_draw.append(classes.setdefault((draw.fvf, base), len(classes)))
+    heads, variants, by_key, table, tails = {}, [], {}, {}, {}
+    for (fvf, base), cid in classes.items():
+        for shade, *flags in itertools.product(SHADES, *([(False, True)] * 4)):
+            st = base.updated(shademode=shade, **dict(zip(TOGGLED[1:], flags)))
+            for triple in triples:
+                types = [t for t, n in zip(LIGHT_TYPE_ORDER, triple) for _ in range(n)]
+                key = VariantKey.for_draw(fvf, st, types)
+                vid = by_key.get(key)
+                if vid is None:
+                    pair = []
+                    for stage, clamps in (("vert", False), ("frag", True)):
+                        head, sep, tail = retarget(assemble(key, stage, target_clamps=clamps).strip(),
+                                                   "es300").partition(LIBRARY_LINE)
+                        assert tails.setdefault(stage, sep + tail) == sep + tail
+                        pair.append(heads.setdefault(head, len(heads)))
+                    vid = by_key[key] = len(variants)
+                    variants.append(pair)
+                flags_text = "".join(str(int(f)) for f in flags)
+                table[f"{cid}|{shade}|{flags_text}|{''.join(map(str, triple))}"] = vid
+    lines: dict = {}
+    coded = [[lines.setdefault(line, len(lines)) for line in head.split("\n")] for head in heads]
+    return {"classes": per_draw, "table": table, "variants": variants, "heads": coded, "lines": list(lines),
+            "tails": tails}
 
 
 def _configs(scene: Scene) -> tuple:
@@ -182,7 +209,7 @@ def page_data(scene: Scene, name: str = "") -> dict:
                        "vertices": vertices, "indices": indices, "world": _matrix(d.world),
                        "draw": _b64(draw_block(scene, d, d.world @ scene.view, size)),
                        "state": {f: getattr(d.render_state, f) for f in STATE_FIELDS}})
-    programs, program_of = _programs(draws)
+    slots = _light_slots(scene)
     rig = CameraRig.from_scene(scene)
     corners = scene_corners(scene)
     clear = d3d.d3dcolor_to_rgba([scene.target.clear])[0]
@@ -197,8 +224,8 @@ def page_data(scene: Scene, name: str = "") -> dict:
         "layout": {"light_words": LIGHT_WORDS, "light_field": LIGHT_FIELD, "lights_types": LIGHTS_TYPES,
                    "lights_count": LIGHTS_COUNT, "lights_words": LIGHTS_WORDS, "draw_words": DRAW_WORDS,
                    "draw_field": DRAW_FIELD},
-        "programs": programs, "program_of": program_of, "meshes": meshes, "configs": configs, "config": "c0",
-        "lights": _light_slots(scene),
+        "programs": _programs(draws, slots), "meshes": meshes, "configs": configs, "config": "c0",
+        "lights": slots,
         "camera": {"eye": [float(x) for x in rig.eye], "at": [float(x) for x in rig.at],
                    "up": [float(x) for x in rig.up], "view": _matrix(scene.view),
                    "far": far if np.isfinite(far) else None,

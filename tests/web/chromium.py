@@ -66,7 +66,10 @@ class Browser:
                 return m.get("result", {})
             self.events.append(m)
 
-    def page(self, url: str, width: int = 800, height: int = 600, before: str = None) -> "Page":
+    def page(self, url: str, width: int = 800, height: int = 600, before: str = None,
+             network: bool = False) -> "Page":
+        """A new tab at `url`, loaded; `before`: a script run before the page's own; `network`: record
+        its requests (Network.requestWillBeSent in self.events)."""
         target = self.call("Target.createTarget", url="about:blank")["targetId"]
         session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
         page = Page(self, target, session)
@@ -75,6 +78,8 @@ class Browser:
                   mobile=False)
         if before:
             self.call("Page.addScriptToEvaluateOnNewDocument", session, source=before)
+        if network:
+            self.call("Network.enable", session)
         self.call("Page.navigate", session, url=url)
         page.wait("document.readyState === 'complete'")
         return page

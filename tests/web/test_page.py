@@ -12,6 +12,7 @@ most measured over max_diff, + 2.
 from __future__ import annotations
 
 import base64
+import re
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ import pytest
 from app.compare.diff import compare
 from app.d3d import view_lights
 from app.gl.renderer import draw_block, lights_block
-from app.gl.variants import slot_order
+from app.gl.variants import VariantKey, assemble, retarget, slot_order
 from app.lab.state import LabState
 from app.resources import ROOT
 from app.scene import frame_draws, load_scene
@@ -140,7 +141,9 @@ def test_keys_change_the_frame_as_the_lab_does(browser, pages, renderer):
     its frame is `render` of the scene with that state changed (LabState.scene and its draws). Catches a
     key wired to the wrong state, a light slot off by one or D3D9's default light missing in an unset
     slot, lighting or specular not reaching the Draw block, flat shading after M drawn from the last
-    vertex, G's meshes or B's terrain blocks not the lab's, and panel words that drift from the lab's."""
+    vertex, G's meshes or B's terrain blocks not the lab's, panel words that drift from the lab's, and a
+    variant looked up for another state or other lights (each draw's sources against VariantKey.for_draw
+    of its state and the enabled lights, assembled as the renderer does)."""
     path = SCENES / "lab" / "terrain_gouraud.toml"
     scene = load_scene(path)
     state = LabState(scene)
@@ -154,9 +157,16 @@ def test_keys_change_the_frame_as_the_lab_does(browser, pages, renderer):
             words = page.eval("d3d9gl.words()")
             assert words == state.summary(), key
             title, _, log = page.eval("d3d9gl.panel()")
-            assert title.startswith(", ".join(state.summary()[:3]) + ", ") or title == state.title(), key
+            head, _, tail = title.partition(" fps - ")
+            assert head.rsplit(", ", 1)[0] == ", ".join(state.summary()[:3]) and tail == "terrain_gouraud", key
             assert log == line, key
             shade = state.render_state.shademode
+            types = [v.type for v in slot_order(view_lights(state.lights, scene.view))]
+            for i, d in enumerate(state.frame_draws()[0]):
+                vs, fs = page.eval(f"d3d9gl.sources({i})")
+                expected = VariantKey.for_draw(d.fvf, d.render_state, types)
+                assert vs == retarget(assemble(expected, "vert").strip(), "es300"), (key, d.where)
+                assert fs == retarget(assemble(expected, "frag", target_clamps=True).strip(), "es300"), key
             assert_close(frame(page, state.scene()), lab_frame(renderer, state), tolerance[shade], f" after {key}")
     finally:
         page.close()
@@ -247,14 +257,13 @@ def test_the_page_loads_nothing_but_itself(browser, pages):
     a file beside the page)."""
     path = SCENES / "lab" / "blocks_flat.toml"
     html = pages(path).read_text(encoding="utf-8")
-    for needle in ("http://", "https://", "src=", "<link", "@import", "url("):
+    assert not re.search(r"<[a-z]+[^>]*\s(src|href)\s*=", html, re.I)    # the data escapes every "<"
+    for needle in ("http://", "https://", "<link", "@import", "url("):
         assert needle not in html.lower(), needle
     browser.events.clear()
-    page = browser.page(pages(path).as_uri() + "?bare")
+    page = browser.page(pages(path).as_uri() + "?bare", network=True)
     try:
-        browser.call("Network.enable", page.session)
-        page.eval("location.reload()")
-        page.wait("window.d3d9gl && document.readyState === 'complete'")
+        page.wait("window.d3d9gl")
         page.eval("d3d9gl.frame().length")
         urls = [e["params"]["request"]["url"] for e in browser.events
                 if e.get("method") == "Network.requestWillBeSent"]
