@@ -201,9 +201,9 @@ def page_data(scene: Scene, name: str = "") -> dict:
         indices = None if d.indices is None else _b64(d.indices.astype("<u2").tobytes())
         total += len(vertices) + len(indices or "")
         if total > MAX_PAGE_BYTES:
-            raise PageError(f"{name or scene.path}: the page would be over {MAX_PAGE_BYTES // 2**20} MiB of vertex "
-                            f"and index data ({len(draws)} meshes with the grid sizes and terrain blocks of G and B); "
-                            "use fewer or smaller [[draw]] and [[block]] tables")
+            raise PageError(f"{name or scene.path}: the page would be over {MAX_PAGE_BYTES / 2**20:g} MiB in vertex "
+                            f"and index data alone ({len(draws)} meshes with the grid sizes and terrain blocks of G "
+                            "and B); use fewer or smaller [[draw]] and [[block]] tables")
         meshes.append({"where": d.where, "fvf": d.fvf.name, "rhw": bool(d.fvf.rhw), "primitive": d.primitive,
                        "count": d.index_count, "stride": stride, "attributes": attributes,
                        "vertices": vertices, "indices": indices, "world": _matrix(d.world),
@@ -246,7 +246,7 @@ def build_page(scene: Scene, name: str = "") -> str:
             .replace("{{DATA}}", data).replace("{{SCRIPT}}", script))
     if len(html.encode("utf-8")) > MAX_PAGE_BYTES:
         raise PageError(f"{name or scene.path}: the page would be {len(html) / 2**20:.1f} MiB, over "
-                        f"{MAX_PAGE_BYTES // 2**20} MiB; use fewer or smaller [[draw]] and [[block]] tables")
+                        f"{MAX_PAGE_BYTES / 2**20:g} MiB; use fewer or smaller [[draw]] and [[block]] tables")
     return html
 
 

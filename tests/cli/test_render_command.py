@@ -28,7 +28,7 @@ def test_render_writes_an_rgba_png_atomically(cli, tmp_path):
 def test_help_lists_every_command(cli):
     rc, out, _ = cli("--help")
     assert rc == 0
-    for cmd in ("render", "shots", "reference", "check", "diff", "explain", "lab", "bench"):
+    for cmd in ("render", "shots", "reference", "check", "glsl", "web", "diff", "explain", "lab", "bench"):
         assert f"    {cmd} " in out or f"    {cmd}\n" in out, cmd
 
 
