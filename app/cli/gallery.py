@@ -38,6 +38,7 @@ class Shot:
     lit: bool = True                # some draw has lighting on
     variants: tuple = ()            # (VariantKey.label, (draw, ...)), first use first
     error: str = ""
+    page: str = ""                  # the scene's web page below the folder (shots --web), '' if none
 
 
 def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
@@ -77,7 +78,9 @@ def _figure(s: Shot) -> str:
             f"<dt>size</dt><dd>{w}x{h}</dd>"
             f"<dt>shade</dt><dd>{e(', '.join(s.shade_modes)) or 'no draws'}</dd>"
             f"<dt>lights</dt><dd>{e(lights_text(s))}</dd>"
-            f"<dt>variants</dt>{variants or '<dd>none</dd>'}</dl></figcaption></figure>")
+            f"<dt>variants</dt>{variants or '<dd>none</dd>'}"
+            + (f'<dt>web</dt><dd><a href="{e(quote(s.page))}">interactive page</a> (WebGL2)</dd>' if s.page else "")
+            + "</dl></figcaption></figure>")
 
 
 def gallery_html(shots, title: str = "shots", note: str = "") -> str:

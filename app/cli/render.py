@@ -1,6 +1,7 @@
 """`render SCENE -o OUT.png` and `shots [SCENE ...] -o DIR`: scene files to PNGs, headless."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -9,6 +10,7 @@ from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
 from .common import (UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
                      make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_png)
+from .web import write_page
 
 
 def register(sub) -> None:
@@ -33,6 +35,8 @@ def register(sub) -> None:
     add_path_arg(s)
     add_size_args(s)
     s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
+    s.add_argument("--web", action="store_true",
+                   help="also write each scene's WebGL2 page (as `web` does) beside its PNG; the gallery links it")
     s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     s.set_defaults(func=cmd_shots)
 
@@ -94,7 +98,8 @@ def cmd_shots(args) -> int:
         loaded.append((path, scene))
     make_output_dir(out_dir)
     index = out_dir / "index.html"
-    for target in [output_name(path, out_dir) for path in files] + [index]:
+    pages = [output_name(path, out_dir).with_suffix(".html") for path in files] if args.web else []
+    for target in [output_name(path, out_dir) for path in files] + pages + [index]:
         try:
             check_output(target, inputs)
         except PathError as e:
@@ -116,9 +121,16 @@ def cmd_shots(args) -> int:
             img = renderer.render(scene, upload=args.upload, draws=draws)
             ms = (time.perf_counter() - t0) * 1e3
             write_png(target, img)
-            shots.append(gallery.rendered(name, path, rel, scene, draws,
-                                          [renderer.variant_label(scene, d) for d in draws]))
-            print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
+            shot = gallery.rendered(name, path, rel, scene, draws, [renderer.variant_label(scene, d) for d in draws])
+            page = ""
+            if args.web:
+                try:
+                    write_page(scene, target.with_suffix(".html"), shown(path))
+                    shot, page = dataclasses.replace(shot, page=rel.with_suffix(".html").as_posix()), " + page"
+                except UsageError as e:        # the PNG stands; the page is named as missing, and why
+                    print(f"{tag} warning: no page: {e}", file=sys.stderr, flush=True)
+            shots.append(shot)
+            print(f"{tag} {shown(path)} -> {shown(target)}{page} ({ms:.1f} ms)", flush=True)
             continue
         except (SceneError, PathError) as e:
             error = str(e)

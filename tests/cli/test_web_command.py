@@ -116,3 +116,24 @@ def test_a_fill_mode_webgl2_cannot_draw_is_refused(cli, tmp_path):
     rc, _, err = cli("web", scene, "-o", tmp_path / "wire.html")
     assert rc == 2 and "fillmode 'wireframe': WebGL2 fills only solid triangles" in one_error_line(err)
     assert not (tmp_path / "wire.html").exists()
+
+
+def test_shots_web_writes_each_page_beside_its_png_and_the_gallery_links_it(cli, tmp_path):
+    """Catches --web writing no page, a page elsewhere than beside its PNG, a page at the file's size
+    when --width/--height changed the PNG's, and a gallery without the link (or with one to nothing)."""
+    out = tmp_path / "out"
+    scenes = [SCENES / "states" / "xyzrhw.toml", SCENES / "lights" / "point.toml"]
+    rc, stdout, err = cli("shots", *scenes, "-o", out, "--web", "-q", "--backend", "egl", "--width", 64,
+                          "--height", 48)
+    assert (rc, err) == (0, ""), err
+    assert "states/xyzrhw.png + page" in stdout
+    pages = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.html") if p.name != "index.html")
+    assert pages == ["lights/point.html", "states/xyzrhw.html"]
+    for rel in pages:
+        data = page_data((out / rel).read_text(encoding="utf-8"))
+        assert (data["width"], data["height"]) == (64, 48)
+    index = (out / "index.html").read_text(encoding="utf-8")
+    links = re.findall(r'href="([^"]+\.html)"', index)
+    assert sorted(links) == pages and all((out / link).is_file() for link in links)
+    rc, _, _ = cli("shots", scenes[0], "-o", tmp_path / "plain", "-q", "--backend", "egl")
+    assert rc == 0 and not [p for p in (tmp_path / "plain").rglob("*.html") if p.name != "index.html"]
