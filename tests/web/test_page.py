@@ -105,30 +105,37 @@ def test_first_frame_equals_render(browser, pages, renderer, path):
         page.close()
 
 
-def test_blocks_are_the_renderers_bytes(browser, pages):
-    """The page's Lights block (its lights in slot order, their types and count) and each draw's Draw
-    block (with the uber variant's state words) are the renderer's bytes exactly, before any key or
-    camera move. Catches slot order by index instead of by type, a light record at the wrong offset, a
-    state word of the Draw block written from the wrong state or at the wrong word."""
-    path = SCENES / "states" / "sources_reflect_nonlocal.toml"     # point, spot and directional lights
-    scene = load_scene(path)
-    page = open_page(browser, pages(path))
-    try:
-        lights = base64.b64decode(page.eval("d3d9gl.lightsBlock()"))
-        assert lights == lights_block(slot_order(view_lights(scene.lights, scene.view)))
-        size = (scene.target.width, scene.target.height)
-        for i, d in enumerate(frame_draws(scene)):
-            got = base64.b64decode(page.eval(f"d3d9gl.drawBlock({i})"))
-            assert got == draw_block(scene, d, d.world @ scene.view, size), d.where
-    finally:
-        page.close()
-
-
 # Key presses as the keyboard sends them (code, key, shift), in the lab's names.
 KEYS = {"M": ("KeyM", "m", False), "shift+M": ("KeyM", "M", True), "L": ("KeyL", "l", False),
         "C": ("KeyC", "c", False), "V": ("KeyV", "v", False), "N": ("KeyN", "n", False),
         "G": ("KeyG", "g", False), "B": ("KeyB", "b", False), "shift+B": ("KeyB", "B", True),
         **{str(i): (f"Digit{i}", str(i), False) for i in range(1, 9)}}
+
+
+def test_blocks_are_the_renderers_bytes(browser, pages):
+    """The page's Lights block (its lights in slot order, their types and count) and each draw's Draw
+    block (with the uber variant's state words) are the renderer's bytes exactly, before any camera move
+    and after slot 3 (D3D9's default directional light) is switched on beside a directional, a point and
+    a spot light. Catches lights put in index order instead of slot order (by type, then index), a light
+    record at the wrong offset, a missing default light, a state word of the Draw block written from the
+    wrong state or at the wrong word."""
+    path = SCENES / "lab" / "terrain_gouraud.toml"             # slots 0, 1, 2: directional, point, spot
+    scene = load_scene(path)
+    state = LabState(scene)
+    page = open_page(browser, pages(path))
+    try:
+        size = (scene.target.width, scene.target.height)
+        for key in (None, "4", "C", "L"):
+            if key is not None:
+                page.key(*KEYS[key])
+                state.on_key(key)
+            lights = base64.b64decode(page.eval("d3d9gl.lightsBlock()"))
+            assert lights == lights_block(slot_order(view_lights(state.lights, scene.view))), key
+            for i, d in enumerate(state.frame_draws()[0]):
+                got = base64.b64decode(page.eval(f"d3d9gl.drawBlock({i})"))
+                assert got == draw_block(scene, d, d.world @ scene.view, size), (key, d.where)
+    finally:
+        page.close()
 
 
 def lab_frame(renderer, state: LabState) -> np.ndarray:
@@ -285,3 +292,48 @@ def test_a_scene_sized_on_the_command_line_draws_at_that_size(browser, pages, re
     finally:
         page.close()
 
+
+
+def one_colour_triangles(shade: str, n: int = 16) -> str:
+    """A scene of 2·n² jittered triangles, unlit, each one colour at all three vertices (so flat and
+    gouraud shading give the same colours), culled as D3D9 culls by default (counter-clockwise)."""
+    rng = np.random.default_rng(25)
+    xs = np.linspace(-0.95, 0.95, n + 1)
+    grid = np.stack(np.meshgrid(xs, xs, indexing="ij"), -1) + rng.uniform(-0.02, 0.02, (n + 1, n + 1, 2))
+    positions, colours = [], []
+    for i in range(n):
+        for j in range(n):
+            a, b, c, d = grid[i, j], grid[i + 1, j], grid[i, j + 1], grid[i + 1, j + 1]
+            for tri in ((a, c, b), (b, c, d)):          # clockwise on screen (y up in clip space)
+                colour = int(rng.integers(0, 1 << 24)) | 0xFF000000
+                positions += [[float(v[0]), float(v[1]), 0.5] for v in tri]
+                colours += [colour] * 3
+    return (f"[target]\nwidth = 160\nheight = 120\n[render_state]\nlighting = false\nshademode = \"{shade}\"\n"
+            f"[[draw]]\nfvf = \"xyz|diffuse\"\npositions = {positions}\n"
+            f"diffuse = [{', '.join(hex(c) for c in colours)}]\n")
+
+
+def test_flat_drawn_from_reordered_indices_covers_the_same_pixels(browser, tmp_path):
+    """Without WEBGL_provoking_vertex the page draws flat triangles with their vertices rotated (first
+    vertex last). With one colour per triangle, flat and gouraud must then be the same pixels in the same
+    browser: catches a rotation that reverses the winding (culled triangles), drops or repeats a
+    vertex, or moves coverage. (Measured: 0 pixels differ; against llvmpipe the same page differs by
+    edge flips either way, so the flat scenes' inner-edge flips are SwiftShader's edge rule, not the
+    reordering.)"""
+    frames = {}
+    for shade in ("flat", "gouraud"):
+        path = tmp_path / f"{shade}.toml"
+        path.write_text(one_colour_triangles(shade))
+        scene = load_scene(path)
+        out = tmp_path / f"{shade}.html"
+        out.write_text(build_page(scene), encoding="utf-8")
+        page = open_page(browser, out)
+        try:
+            if shade == "flat" and page.eval("d3d9gl.provoking") != "reordered indices":
+                pytest.skip("this browser has WEBGL_provoking_vertex: the reordered path is not used")
+            frames[shade] = frame(page, scene)
+        finally:
+            page.close()
+    covered = np.any(frames["gouraud"][..., :3] != 0, axis=2).mean()
+    assert covered > 0.5, "the triangles were culled: the test would prove nothing"
+    assert np.array_equal(frames["flat"], frames["gouraud"])
