@@ -12,6 +12,9 @@ import tempfile
 import time
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+# As root in a container: no sandbox; nothing fetched (QUIC, background networking, component updates,
+# sync off); WebGL2 on SwiftShader with no GPU (--disable-gpu; Chromium is gating software WebGL behind
+# --enable-unsafe-swiftshader, which 156 does not yet require); device pixels = CSS pixels.
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--enable-unsafe-swiftshader", "--disable-extensions", "--mute-audio", "--hide-scrollbars",
