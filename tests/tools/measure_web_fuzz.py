@@ -2,13 +2,17 @@
 (llvmpipe) for every shipped lab, lights and states scene: the numbers behind tests/web/test_page.py's
 MEASURED table and its tolerance (max_diff 2; max_pixels twice the pixels measured over it, + 2).
 
-    .venv/bin/python tests/tools/measure_web_fuzz.py
+    .venv/bin/python tests/tools/measure_web_fuzz.py [--scenes hard] [--fps]
 
 It prints a Markdown table: per scene the largest channel difference, the pixels differing at all, by
-more than 1 and by more than 2, and the page's size. It changes no file.
+more than 1 and by more than 2, and the page's size. --scenes picks other folders of assets/scenes.
+--fps instead measures the frames per second the page reaches for the 64x64 terrain at 640x480
+(lab/terrain_gouraud.toml, G pressed once: four blocks of 64x64 cells) in each shade mode: 10 frames,
+each with every block rewritten as after a camera move and waited for, three runs. It changes no file.
 """
 from __future__ import annotations
 
+import argparse
 import base64
 import sys
 import tempfile
@@ -27,8 +31,32 @@ from app.web import build_page                      # noqa: E402
 from chromium import Browser                        # noqa: E402
 
 
+def fps() -> int:
+    scene = load_scene(ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml")
+    print("| shade | fps (3 runs of 10 frames) |\n| --- | --- |")
+    with tempfile.TemporaryDirectory() as tmp, Browser(timeout=300) as browser:
+        out = Path(tmp) / "terrain.html"
+        out.write_text(build_page(scene), encoding="utf-8")
+        page = browser.page(out.as_uri() + "?bare")
+        page.wait("window.d3d9gl")
+        page.eval("d3d9gl.key('G')")
+        for _ in range(3):
+            words = page.eval("d3d9gl.words()")
+            page.eval("d3d9gl.frame()")                  # compiles the variant
+            runs = [page.eval("d3d9gl.bench(10)") for _ in range(3)]
+            print(f"| {words[0]} ({words[-1]}) | {', '.join(f'{r:.1f}' for r in runs)} |", flush=True)
+            page.eval("d3d9gl.key('M')")
+    return 0
+
+
 def main() -> int:
-    scenes = sorted(p for d in ("lab", "lights", "states") for p in (ROOT / "assets" / "scenes" / d).glob("*.toml"))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenes", nargs="*", default=["lab", "lights", "states"], help="folders of assets/scenes")
+    ap.add_argument("--fps", action="store_true", help="measure the page's fps instead")
+    args = ap.parse_args()
+    if args.fps:
+        return fps()
+    scenes = sorted(p for d in args.scenes for p in (ROOT / "assets" / "scenes" / d).glob("*.toml"))
     ctx = create_context(backend="egl", device="software")
     renderer = Renderer(ctx)
     print("| scene | max | > 0 | > 1 | > 2 | page MiB |\n| --- | --- | --- | --- | --- | --- |")

@@ -38,8 +38,10 @@ MEASURED = {"lab/blocks_flat": 481, "lab/blocks_gouraud": 20, "lab/blocks_perpix
             "lab/heightmap_gouraud": 28, "lab/terrain_flat": 678, "lab/terrain_gouraud": 23,
             "lab/terrain_perpixel": 27, "lights/directional": 8, "lights/point": 8, "lights/spot": 8,
             "lights/spot_gouraud": 8, "states/projective_world": 0, "states/sources_reflect_nonlocal": 8,
-            "states/unlit_strip_fan": 0, "states/xyzrhw": 0}
-SHIPPED = sorted(p for d in ("lab", "lights", "states") for p in (SCENES / d).glob("*.toml"))
+            "states/unlit_strip_fan": 0, "states/xyzrhw": 0,
+            # the numerical hard cases: none over max_diff but terrain_far's silhouette flips
+            **{f"hard/{p.stem}": 0 for p in (SCENES / "hard").glob("*.toml")}, "hard/terrain_far": 4}
+SHIPPED = sorted(p for d in ("lab", "lights", "states", "hard") for p in (SCENES / d).glob("*.toml"))
 
 
 def name_of(path) -> str:
@@ -96,7 +98,9 @@ def test_first_frame_equals_render(browser, pages, renderer, path):
     mirror lost, a D3DCOLOR read as RGBA, a vertex attribute at the wrong offset, a block member at the
     wrong word, the clear colour or depth, cull/depth state, flat shading from the wrong vertex (the
     reordered indices where WEBGL_provoking_vertex is missing), an index buffer bound into another
-    draw's vertex array (which drew the smaller blocks of lab/blocks_* with the wrong triangles)."""
+    draw's vertex array (which drew the smaller blocks of lab/blocks_* with the wrong triangles); and, on
+    the hard cases, SwiftShader's float32 straying where D3D9's results are on an edge (huge or tiny
+    attenuation and powers, overflowing products, a light on a vertex, range and cone edges)."""
     scene = load_scene(path)
     page = open_page(browser, pages(path))
     try:
