@@ -45,6 +45,10 @@ STATE_FIELDS = ("shademode", "lighting", "specularenable", "specular_model", "lo
 # The lab's key lines the page offers (keys.py's labels); its other keys need Python or desktop GL.
 PAGE_KEYS = ("left drag", "right drag", "wheel", "R", "M", "L", "1 .. 8", "C", "V", "N", "G", "B",
              "Shift+B, Backspace")
+# Where the page's key does less than the lab's: its orbit knows no terrain surface (the lab's stops
+# above it, from the height field), and B adds only the lecture's four blocks.
+PAGE_HELP = {"left drag": "orbit the camera around its target",
+             "B": f"add the next terrain block (the first {TERRAIN_BLOCKS}, from the first block)"}
 
 
 class PageError(ValueError):
@@ -214,7 +218,7 @@ def page_data(scene: Scene, name: str = "") -> dict:
     corners = scene_corners(scene)
     clear = d3d.d3dcolor_to_rgba([scene.target.clear])[0]
     far = far_plane(scene.projection)
-    help_lines = {k.label: k.help for k in KEYS}
+    help_lines = {**{k.label: k.help for k in KEYS}, **PAGE_HELP}
     return {
         "scene": Path(scene.path).stem, "name": name or str(scene.path),
         "width": size[0], "height": size[1], "clear": [float(c) for c in clear], "clear_z": float(scene.target.clear_z),
