@@ -494,7 +494,12 @@
     requestAnimationFrame(tick);
   }
   resetCamera();
-  timedDraw();
+  try {
+    timedDraw();
+  } catch (e) {                          // a variant this browser's WebGL2 refuses: say so, in one line
+    fail("This page could not draw the scene with this browser's WebGL2: " + String(e.message).split("\n")[0]);
+    return;
+  }
   showPanel();
   requestAnimationFrame(tick);
 

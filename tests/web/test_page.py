@@ -341,3 +341,19 @@ def test_flat_drawn_from_reordered_indices_covers_the_same_pixels(browser, tmp_p
     covered = np.any(frames["gouraud"][..., :3] != 0, axis=2).mean()
     assert covered > 0.5, "the triangles were culled: the test would prove nothing"
     assert np.array_equal(frames["flat"], frames["gouraud"])
+
+
+def test_a_shader_the_browser_refuses_is_one_line_in_the_page(browser, pages):
+    """Catches a page left blank (the error only in the console) where a browser's WebGL2 refuses a
+    variant: here every compile is made to fail."""
+    path = SCENES / "states" / "xyzrhw.toml"
+    refuse = ("WebGL2RenderingContext.prototype.getShaderParameter = function () { return false; };"
+              "WebGL2RenderingContext.prototype.getShaderInfoLog = function () { return 'ERROR: 0:1: refused\\nmore'; };")
+    page = browser.page(pages(path).as_uri(), before=refuse)
+    try:
+        page.wait("window.d3d9gl")
+        text = page.eval("document.body.innerText").strip()
+        assert text.startswith("This page could not draw the scene with this browser's WebGL2: ")
+        assert len(text.splitlines()) == 1 and "ERROR: 0:1: refused" in text
+    finally:
+        page.close()
