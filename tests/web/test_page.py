@@ -3,11 +3,12 @@ browser for the module (tests/web/chromium.py). Each page's frame is read back f
 (readPixels, rows top first, as Renderer.render returns them) and compared with `render` (llvmpipe).
 
 Tolerance, measured with tests/tools/measure_web_fuzz.py as the goldens' is (assets/golden/README.md):
-every scene has thousands of pixels 1 LSB apart (two compilers' float32 rounding: SwiftShader against
-llvmpipe, the uber variant against the specialised one), so max_diff = 1 + 1; over that only
-rasterisation flips, single pixels on triangle edges taking the neighbouring triangle's colour (on the
-silhouettes; with flat shading also on inner edges, where neighbours differ): max_pixels is twice the
-most measured over max_diff, + 2.
+every lit scene has hundreds to thousands of pixels 1 LSB apart (two compilers' float32 rounding:
+SwiftShader against llvmpipe), so max_diff = 1 + 1; over that only rasterisation flips, single pixels
+on triangle edges taking the neighbouring triangle's colour (on the silhouettes; with flat shading also
+on inner edges, where neighbours differ: SwiftShader's edge rule, not the page's reordered vertices, see
+test_flat_drawn_from_reordered_indices_covers_the_same_pixels): max_pixels is twice the most measured
+over max_diff, + 2.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from app.gl.renderer import draw_block, lights_block
 from app.gl.variants import VariantKey, assemble, retarget, slot_order
 from app.lab.state import LabState
 from app.resources import ROOT
-from app.scene import frame_draws, load_scene
+from app.scene import load_scene
 from app.web import build_page
 
 from chromium import CHROMIUM, Browser
