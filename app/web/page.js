@@ -3,12 +3,15 @@
 //
 // Nothing about the lighting is decided here. The programs are the renderer's variants for every state
 // the keys reach, looked up in a table made in Python (app/web/page.py: _programs); the Draw and Lights
-// block bytes are the renderer's (draw_block, lights_block), copied as they are while the
-// camera stays where the scene put it; the meshes of every grid size and terrain are the lab's. The
-// script sets the Draw block's state words the keys change (as draw_block writes them for those
-// states), puts the enabled lights' records in slot order, and, after a camera move, recomputes in
-// float64 the view-dependent words: World·View (transposed), the normal matrix (inverse-transpose of
-// the 4x4, d3d.normal_matrix) and each light's view-space position and direction (d3d.to_view).
+// block bytes are the renderer's (draw_block under each draw's own state, Scene.state_at; lights_block),
+// copied as they are while the camera stays where the scene put it; the meshes of every grid size and
+// terrain are the lab's. The script sets the Draw block's state words the keys change (as draw_block
+// writes them for those states), puts each draw's enabled lights' records in slot order (the frame's
+// lights, or the draw's own: keys 1-8 turn a slot over in every set that has it, as LabState does),
+// and, after a camera move, recomputes in float64 the view-dependent words of every draw that has no
+// View of its own (the lab's camera moves the frame's View only): World·View (transposed), the normal
+// matrix (inverse-transpose of the 4x4, d3d.normal_matrix) and its lights' view-space position and
+// direction (d3d.to_view).
 "use strict";
 (function () {
   const DATA = JSON.parse(document.getElementById("scene-data").textContent);
@@ -157,9 +160,17 @@
   }
 
   // --- the lab's state: key overrides on every draw's render state, lights, grid/terrain, camera ----
-  const slots = DATA.lights.map((s) => Object.assign({}, s, { rec: new Float32Array(bytes(s.record).buffer),
-                                                             view: null }));
-  const start = { lights: slots.map((s) => s.enabled), config: DATA.config };
+  // Sets of light slots (page.py: _LightSets): the frame's, and the draws' own; a slot is on where its
+  // scene state says so, turned over where keys 1-8 flipped its index (in the sets keys reach).
+  const lightSets = DATA.lights.sets.map((set) => Object.assign({}, set, {
+    slots: set.slots.map((s) => Object.assign({}, s, { rec: new Float32Array(bytes(s.record).buffer), view: null })),
+    ubo: gl.createBuffer() }));
+  const frameLights = lightSets[DATA.lights.frame];
+  const flipped = new Set();
+  const isOn = (set, s) => s.enabled !== (set.flips && flipped.has(s.index));
+  const enabled = (set) => set.slots.filter((s) => isOn(set, s));
+  const countsOf = (set) => DATA.light_types.map((t) => enabled(set).filter((s) => s.type === t).length).join("");
+  const start = { config: DATA.config };
   let overrides = {}, config = DATA.config, log = "";
   const rig = {};
   function resetCamera() {
@@ -183,12 +194,17 @@
     const c = DATA.shade_cycle, i = c.indexOf(cur);
     return setState({ shademode: c[(i + step + c.length) % c.length] });
   }
-  function toggleLight(index) {
-    const s = slots.find((x) => x.index === index);
-    if (!s.enabled && slots.filter((x) => x.enabled).length >= DATA.max_active_lights)
-      return "light " + index + " stays off: D3D9 hardware enables at most " + DATA.max_active_lights + " lights";
-    s.enabled = !s.enabled;
-    return "light " + index + " (" + s.type + ") " + onoff(s.enabled);
+  function toggleLight(index) {              // LabState.toggle_light
+    const s = frameLights.slots.find((x) => x.index === index), max = DATA.max_active_lights;
+    if (!isOn(frameLights, s) && enabled(frameLights).length >= max)
+      return "light " + index + " stays off: D3D9 hardware enables at most " + max + " lights";
+    for (const [where, id] of DATA.lights.checks) {     // a draw with its own lights: the slot turns there too
+      const set = lightSets[id], mine = set.slots.find((x) => x.index === index);
+      if (mine && !isOn(set, mine) && enabled(set).length >= max)
+        return "light " + index + " stays off: " + where + " would have more than " + max + " lights on";
+    }
+    if (flipped.has(index)) flipped.delete(index); else flipped.add(index);
+    return "light " + index + " (" + s.type + ") " + onoff(isOn(frameLights, s));
   }
   function move(key) {
     const next = DATA.configs[config].next[key];
@@ -198,7 +214,7 @@
   }
   function reset() {
     overrides = {};
-    slots.forEach((s, i) => { s.enabled = start.lights[i]; });
+    flipped.clear();
     config = start.config;
     resetCamera();
     return "everything reset to the scene file";
@@ -324,15 +340,15 @@
   }
 
   // --- blocks --------------------------------------------------------------------------------------
-  const lightsUbo = gl.createBuffer();
   let cameraKey = null, view = DATA.camera.view;
   function updateCamera() {
     const key = rig.moved ? JSON.stringify([rig.eye, rig.at, rig.up]) : "scene";
     if (key === cameraKey) return;
     cameraKey = key;
     view = rig.moved ? lookAtLH(rig.eye, rig.at, rig.up) : DATA.camera.view;
-    for (const s of slots) {             // d3d.to_view: position with w = 1, direction with w = 0
-      if (!rig.moved) { s.view = null; continue; }
+    if (rig.moved && DATA.camera.float32_view) view = view.map(Math.fround);   // Camera.view: f32(LookAtLH)
+    for (const s of [].concat(...lightSets.filter((set) => set.follows_camera).map((set) => set.slots))) {
+      if (!rig.moved) { s.view = null; continue; }   // d3d.to_view: position with w = 1, direction with w = 0
       const p = s.position, d = s.direction, pos = [], dir = [];
       for (let j = 0; j < 3; j++) {
         pos.push(p[0] * view[j] + p[1] * view[4 + j] + p[2] * view[8 + j] + view[12 + j]);
@@ -342,9 +358,9 @@
     }
     for (const m of meshes) m.blockKey = null;
   }
-  function lightsBlock() {
+  function lightsBlock(set) {
     const buf = new ArrayBuffer(4 * L.lights_words), f = new Float32Array(buf), ints = new Int32Array(buf);
-    const on = slots.filter((s) => s.enabled).map((s) => [DATA.light_types.indexOf(s.type), s]);
+    const on = enabled(set).map((s) => [DATA.light_types.indexOf(s.type), s]);
     on.sort((a, b) => a[0] - b[0] || a[1].index - b[1].index);      // slot order: by type, then index
     on.forEach(([type, s], k) => {
       const b = k * L.light_words;
@@ -362,7 +378,7 @@
     const key = [st.lighting, st.specularenable, st.localviewer, st.normalizenormals].join();
     if (key === m.blockKey) return;
     m.block.set(m.base);
-    if (rig.moved) {
+    if (rig.moved && !m.own_view) {     // a draw's own View stays where the scene put it
       const wv = mul(m.world, view), nm = normalMatrix(wv), f = m.floats;
       for (let k = 0; k < 16; k++) f[DF.world_view + k] = wv[4 * (k % 4) + (k >> 2)];   // transposed
       for (let c = 0; c < 3; c++) for (let r = 0; r < 3; r++) f[DF.normal_matrix + 4 * c + r] = nm[3 * r + c];
@@ -390,12 +406,15 @@
     gl.clearColor(DATA.clear[0], DATA.clear[1], DATA.clear[2], DATA.clear[3]);
     gl.clearDepth(DATA.clear_z);
     gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
-    gl.bindBuffer(gl.UNIFORM_BUFFER, lightsUbo);
-    gl.bufferData(gl.UNIFORM_BUFFER, lightsBlock(), gl.DYNAMIC_DRAW);
-    gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, lightsUbo);
-    const counts = DATA.light_types.map((t) => slots.filter((s) => s.enabled && s.type === t).length).join("");
+    const written = new Set();
     for (const id of DATA.configs[config].draws) {
-      const m = meshes[id], st = drawState(m);
+      const m = meshes[id], st = drawState(m), set = lightSets[m.lights];
+      if (!written.has(set)) {           // each set's Lights block once a frame
+        gl.bindBuffer(gl.UNIFORM_BUFFER, set.ubo);
+        gl.bufferData(gl.UNIFORM_BUFFER, lightsBlock(set), gl.DYNAMIC_DRAW);
+        written.add(set);
+      }
+      gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, set.ubo);
       if (st.cullmode === "none") gl.disable(gl.CULL_FACE);
       else {                             // D3D's counter-clockwise is GL's clockwise (y is mirrored)
         gl.enable(gl.CULL_FACE); gl.frontFace(gl.CCW); gl.cullFace(st.cullmode === "ccw" ? gl.BACK : gl.FRONT);
@@ -406,7 +425,7 @@
       const flat = st.shademode === "flat", list = flat && !provoking;
       if (provoking) provoking.provokingVertexWEBGL(flat ? provoking.FIRST_VERTEX_CONVENTION_WEBGL
                                                          : provoking.LAST_VERTEX_CONVENTION_WEBGL);
-      const p = program(variantOf(id, st, counts));
+      const p = program(variantOf(id, st, countsOf(set)));
       drawBlock(m, st);
       gl.useProgram(p);
       gl.bindBufferBase(gl.UNIFORM_BUFFER, 1, m.ubo);
@@ -433,8 +452,9 @@
 
   // --- the panel: the lab's words (LabState.summary and title) and the fps -------------------------------
   function words() {
-    const st = sceneState(), on = slots.filter((s) => s.enabled).map((s) => String(s.index));
-    return [st.shademode, "lighting " + onoff(st.lighting), "lights " + (on.length ? on.join(" ") : "none"),
+    const st = sceneState(), on = enabled(frameLights).map((s) => String(s.index));
+    const differ = DATA.differ ? " (draws differ)" : "";    // some draw has its own lights or material
+    return [st.shademode, "lighting " + onoff(st.lighting), "lights " + (on.length ? on.join(" ") : "none") + differ,
             "specular " + onoff(st.specularenable), "local viewer " + onoff(st.localviewer),
             "normalize " + onoff(st.normalizenormals), st.fillmode].concat(DATA.configs[config].words);
   }
@@ -513,14 +533,13 @@
     words: () => words(),
     sources: (i) => {                    // the vertex and fragment source mesh i of the frame is drawn with
       const id = DATA.configs[config].draws[i], st = drawState(meshes[id]);
-      const counts = DATA.light_types.map((t) => slots.filter((s) => s.enabled && s.type === t).length).join("");
-      const [vh, fh] = P.variants[variantOf(id, st, counts)];
+      const [vh, fh] = P.variants[variantOf(id, st, countsOf(lightSets[meshes[id].lights]))];
       return [head(vh) + P.tails.vert, head(fh) + P.tails.frag];
     },
     title: () => title(null),
     panel: () => [el("title").textContent, el("state").textContent, el("log").textContent],
     camera: () => ({ eye: rig.eye, at: rig.at, up: rig.up, moved: rig.moved }),
-    lightsBlock: () => base64(lightsBlock()),
+    lightsBlock: (i) => { updateCamera(); return base64(lightsBlock(lightSets[meshes[DATA.configs[config].draws[i]].lights])); },
     drawBlock: (i) => { draw(); return base64(meshes[DATA.configs[config].draws[i]].block); },
     bench: (n) => {                      // frames per second drawing n frames, each waited for
       const t0 = performance.now();

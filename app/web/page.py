@@ -73,7 +73,7 @@ def _attributes(draw) -> tuple:
     return draw.vertices.dtype.itemsize, out
 
 
-def _programs(draws, slots) -> dict:
+def _programs(draws, lightsets) -> dict:
     """The specialised variants every key press can ask for, as the renderer assembles them (GLSL ES
     3.00): {"classes": per draw, its class (FVF and the render states no key changes), "table": {"class|
     shademode|LCVN|d p s counts of enabled lights by type": variant}, "variants": [[vertex head, fragment
@@ -84,7 +84,7 @@ def _programs(draws, slots) -> dict:
     A variant here evaluates every enabled light (guards on, nothing dropped): exactly what the renderer's
     variant of the draw computes, which leaves out only lights and terms it proved add exactly zero
     (variants.py), so one key per state serves every camera position."""
-    counts = {t: sum(1 for s in slots if s["type"] == t) for t in LIGHT_TYPE_ORDER}
+    counts = {t: max(sum(1 for s in ls["slots"] if s["type"] == t) for ls in lightsets) for t in LIGHT_TYPE_ORDER}
     triples = [c for c in itertools.product(*(range(counts[t] + 1) for t in LIGHT_TYPE_ORDER))
                if sum(c) <= d3d.MAX_ACTIVE_LIGHTS]
     classes, per_draw = {}, []
@@ -119,8 +119,10 @@ def _programs(draws, slots) -> dict:
 def _configs(scene: Scene) -> tuple:
     """The grid sizes and terrains G and B reach from the scene, as the lab makes them: ({config id:
     {draws: [draw ids], words: the lab's words for them, next: {key: [config id, the lab's line]}}},
-    [the distinct Draws, in first-use order]). The draws carry the scene's own render states; the keys'
-    overrides are the script's."""
+    [(the distinct Draws, whether keys 1-8 turn over its own light slots)], in first-use order). The
+    draws carry the scene's own render states and per-draw state; the keys' overrides are the script's.
+    The lab's terrain blocks keep the template's own lights as it made them (LabState toggles the
+    slots of the scene's draws and blocks, not of the terrain's cached Draws), so the page does too."""
     state = LabState(scene)
     draws, draw_ids, configs = [], {}, {}
 
@@ -144,12 +146,15 @@ def _configs(scene: Scene) -> tuple:
         seen.add(where)
         s = copy_at(where)
         ids = []
+        terrain = set() if s.terrain is None else {id(b) for b in s.terrain.blocks.values()}
         for d in s.frame_draws()[0]:
+            flips = d.lights is None or id(d) not in terrain     # keys 1-8 reach its own lights
             k = (d.primitive, d.fvf.name, d.vertices.tobytes(), None if d.indices is None else d.indices.tobytes(),
-                 d.world.tobytes(), d.render_state)
+                 d.world.tobytes(), d.render_state, _bytes(d.view), _bytes(d.projection), d.material, d.lights,
+                 flips)
             if k not in draw_ids:
                 draw_ids[k] = len(draws)
-                draws.append(d)
+                draws.append((d, flips))
             ids.append(draw_ids[k])
         cid = f"c{len(configs)}"
         configs[where] = {"id": cid, "draws": ids, "words": s.summary()[7:], "next": {}}
@@ -169,21 +174,41 @@ def _configs(scene: Scene) -> tuple:
     return {ids[where]: c for where, c in configs.items()}, draws
 
 
-def _light_slots(scene: Scene) -> list:
-    """Every light slot the keys reach (the scene's, and D3D9's default light in slots 0..7 it leaves
-    unset), each with its Lights block record for the scene's view (lights_block) and its world-space
-    position and direction, for the script to move after a camera move."""
-    slots = {s.index: s for s in scene.lights}
-    for i in range(8):
-        slots.setdefault(i, d3d.LightSlot(index=i, enabled=False, light=d3d.DEFAULT_LIGHT))
-    out = []
-    for i in sorted(slots):
-        s = slots[i]
-        record = lights_block([d3d.to_view(s.light, scene.view, s.index)])[: 4 * LIGHT_WORDS]
-        out.append({"index": s.index, "enabled": bool(s.enabled), "type": s.light.type, "record": _b64(record),
-                    "position": [float(x) for x in s.light.position],
-                    "direction": [float(x) for x in s.light.direction]})
-    return out
+def _bytes(m):
+    return None if m is None else np.asarray(m, np.float64).tobytes()
+
+
+class _LightSets:
+    """The distinct sets of light slots the page's draws use, each lit by one View: the frame's lights
+    (the scene's, and D3D9's default light in the slots 0..7 it leaves unset, where keys 1-8 add it) or
+    a draw's own (Draw.lights: every slot in force at it), in the frame's View (following the camera) or
+    the draw's own (fixed: the lab's camera moves only the frame's View). Each slot carries its Lights
+    block record in that View (lights_block) and its world-space position and direction, for the script
+    to move after a camera move; `flips`: whether keys 1-8 turn the set's slots over."""
+
+    def __init__(self, scene: Scene):
+        self.scene, self.sets, self.ids = scene, [], {}
+        frame = {s.index: s for s in scene.lights}
+        for i in range(8):
+            frame.setdefault(i, d3d.LightSlot(index=i, enabled=False, light=d3d.DEFAULT_LIGHT))
+        self.frame_slots = tuple(frame[i] for i in sorted(frame))
+        self.frame = self.of(None, None)
+
+    def of(self, lights, view, flips: bool = True) -> int:
+        """The id of the set `lights` (None: the frame's) under `view` (None: the frame's)."""
+        key = (lights, _bytes(view), flips or lights is None)
+        if key not in self.ids:
+            slots = self.frame_slots if lights is None else lights
+            at = self.scene.view if view is None else view
+            records = []
+            for s in slots:
+                record = lights_block([d3d.to_view(s.light, at, s.index)])[: 4 * LIGHT_WORDS]
+                records.append({"index": s.index, "enabled": bool(s.enabled), "type": s.light.type,
+                                "record": _b64(record), "position": [float(x) for x in s.light.position],
+                                "direction": [float(x) for x in s.light.direction]})
+            self.ids[key] = len(self.sets)
+            self.sets.append({"follows_camera": view is None, "flips": key[2], "slots": records})
+        return self.ids[key]
 
 
 def _matrix(m) -> list:
@@ -198,8 +223,9 @@ def page_data(scene: Scene, name: str = "") -> dict:
                             "WebGL2 fills only solid triangles (it has no glPolygonMode); use fillmode = \"solid\"")
     size = (scene.target.width, scene.target.height)
     configs, draws = _configs(scene)
+    lightsets = _LightSets(scene)
     meshes, total = [], 0
-    for d in draws:
+    for d, flips in draws:
         stride, attributes = _attributes(d)
         vertices = _b64(d.vertices.tobytes())
         indices = None if d.indices is None else _b64(d.indices.astype("<u2").tobytes())
@@ -211,9 +237,11 @@ def page_data(scene: Scene, name: str = "") -> dict:
         meshes.append({"where": d.where, "fvf": d.fvf.name, "rhw": bool(d.fvf.rhw), "primitive": d.primitive,
                        "count": d.index_count, "stride": stride, "attributes": attributes,
                        "vertices": vertices, "indices": indices, "world": _matrix(d.world),
-                       "draw": _b64(draw_block(scene, d, d.world @ scene.view, size)),
+                       "draw": _b64(draw_block(st := scene.state_at(d), d, d.world @ st.view, size)),
+                       "own_view": d.view is not None, "lights": lightsets.of(d.lights, d.view, flips),
                        "state": {f: getattr(d.render_state, f) for f in STATE_FIELDS}})
-    slots = _light_slots(scene)
+    # LabState.toggle_light's check: each of the scene's draws with lights of its own, in file order
+    checks = [[it.where, lightsets.of(it.lights, it.view)] for it in scene.items if it.lights is not None]
     rig = CameraRig.from_scene(scene)
     corners = scene_corners(scene)
     clear = d3d.d3dcolor_to_rgba([scene.target.clear])[0]
@@ -228,10 +256,12 @@ def page_data(scene: Scene, name: str = "") -> dict:
         "layout": {"light_words": LIGHT_WORDS, "light_field": LIGHT_FIELD, "lights_types": LIGHTS_TYPES,
                    "lights_count": LIGHTS_COUNT, "lights_words": LIGHTS_WORDS, "draw_words": DRAW_WORDS,
                    "draw_field": DRAW_FIELD},
-        "programs": _programs(draws, slots), "meshes": meshes, "configs": configs, "config": "c0",
-        "lights": slots,
+        "programs": _programs([d for d, _ in draws], lightsets.sets), "meshes": meshes, "configs": configs,
+        "config": "c0", "lights": {"sets": lightsets.sets, "frame": lightsets.frame, "checks": checks},
+        "differ": scene.per_draw,
         "camera": {"eye": [float(x) for x in rig.eye], "at": [float(x) for x in rig.at],
                    "up": [float(x) for x in rig.up], "view": _matrix(scene.view),
+                   "float32_view": scene.camera is not None,    # the lab's moved [camera] view: f32(LookAtLH)
                    "far": far if np.isfinite(far) else None,
                    "corners": None if corners is None else [[float(x) for x in c] for c in corners],
                    "orbit_per_pixel": ORBIT_RADIANS_PER_PIXEL, "zoom_per_step": ZOOM_PER_WHEEL_STEP,

@@ -21,7 +21,7 @@ import pytest
 from app.compare.diff import compare
 from app.d3d import view_lights
 from app.gl.renderer import draw_block, lights_block
-from app.gl.variants import VariantKey, assemble, retarget, slot_order
+from app.gl.variants import VariantKey, assemble, retarget, slot_order, state_lights
 from app.lab.state import LabState
 from app.resources import ROOT
 from app.scene import load_scene
@@ -35,9 +35,9 @@ SCENES = ROOT / "assets" / "scenes"
 MAX_DIFF = 2
 # Pixels over MAX_DIFF, the most measured (tests/tools/measure_web_fuzz.py, Chromium 156, SwiftShader,
 # against llvmpipe on Mesa 22): silhouette flips, and with flat shading inner-edge flips too.
-MEASURED = {"lab/blocks_flat": 481, "lab/blocks_gouraud": 20, "lab/blocks_perpixel": 20,
+MEASURED = {"lab/blocks_flat": 481, "lab/blocks_gouraud": 20, "lab/blocks_materials": 14, "lab/blocks_perpixel": 20,
             "lab/heightmap_gouraud": 28, "lab/terrain_flat": 678, "lab/terrain_gouraud": 23,
-            "lab/terrain_perpixel": 27, "lights/directional": 8, "lights/point": 8, "lights/spot": 8,
+            "lab/terrain_perpixel": 27, "lights/directional": 8, "lights/lamp_off_for_one": 8, "lights/point": 8, "lights/spot": 8,
             "lights/spot_gouraud": 8, "states/projective_world": 0, "states/sources_reflect_nonlocal": 8,
             "states/unlit_strip_fan": 0, "states/xyzrhw": 0,
             # the numerical hard cases: none over max_diff but terrain_far's silhouette flips
@@ -117,28 +117,37 @@ KEYS = {"M": ("KeyM", "m", False), "shift+M": ("KeyM", "M", True), "L": ("KeyL",
         **{str(i): (f"Digit{i}", str(i), False) for i in range(1, 9)}}
 
 
-def test_blocks_are_the_renderers_bytes(browser, pages):
-    """The page's Lights block (its lights in slot order, their types and count) and each draw's Draw
-    block (with the uber variant's state words) are the renderer's bytes exactly, before any camera move
-    and after slot 3 (D3D9's default directional light) is switched on beside a directional, a point and
-    a spot light. Catches lights put in index order instead of slot order (by type, then index), a light
-    record at the wrong offset, a missing default light, a state word of the Draw block written from the
-    wrong state or at the wrong word."""
-    path = SCENES / "lab" / "terrain_gouraud.toml"             # slots 0, 1, 2: directional, point, spot
+@pytest.mark.parametrize("path, keys", [
+    (SCENES / "lab" / "terrain_gouraud.toml", (None, "4", "C", "L")),   # slots 0, 1, 2: directional, point, spot
+    (SCENES / "lights" / "lamp_off_for_one.toml", (None, "2", "1", "2")),   # block[1]: its own lights
+    (SCENES / "lab" / "blocks_materials.toml", (None, "G", "1"))], ids=lambda v: name_of(v) if hasattr(v, "stem") else "")
+def test_blocks_are_the_renderers_bytes(browser, pages, path, keys):
+    """Each draw's Lights block (its lights in slot order, their types and count) and Draw block (with
+    the uber variant's state words) are the renderer's bytes for that draw's state (Scene.state_at of
+    the lab's scene), before any camera move and after key presses: slot 3 (D3D9's default directional
+    light) switched on beside a directional, a point and a spot light; on lamp_off_for_one slot 1 turned
+    over in the frame's lights and in block[1]'s own (on there while off elsewhere). Catches lights put
+    in index order instead of slot order (by type, then index), a light record at the wrong offset, a
+    missing default light, one Lights block for every draw (block[1] lit by the lamp it has off), a key
+    that misses a draw's own slot or turns a slot over twice, a draw's own material lost (the frame's
+    in its Draw block, after G too), a state word of the Draw block
+    written from the wrong state or at the wrong word."""
     scene = load_scene(path)
     state = LabState(scene)
     page = open_page(browser, pages(path))
     try:
         size = (scene.target.width, scene.target.height)
-        for key in (None, "4", "C", "L"):
+        for key in keys:
             if key is not None:
                 page.key(*KEYS[key])
                 state.on_key(key)
-            lights = base64.b64decode(page.eval("d3d9gl.lightsBlock()"))
-            assert lights == lights_block(slot_order(view_lights(state.lights, scene.view))), key
+            lab = state.scene()
             for i, d in enumerate(state.frame_draws()[0]):
+                at = lab.state_at(d)
+                lights = base64.b64decode(page.eval(f"d3d9gl.lightsBlock({i})"))
+                assert lights == lights_block(state_lights(at)), (key, d.where)
                 got = base64.b64decode(page.eval(f"d3d9gl.drawBlock({i})"))
-                assert got == draw_block(scene, d, d.world @ scene.view, size), (key, d.where)
+                assert got == draw_block(at, d, d.world @ at.view, size), (key, d.where)
     finally:
         page.close()
 
@@ -209,6 +218,115 @@ def test_mouse_orbit_pan_and_zoom_move_the_camera_as_render_sees_it(browser, pag
         moved = state.scene()
         assert not np.array_equal(moved.view, scene.view)
         assert_close(frame(page, moved), renderer.render(moved), "lights/spot", " after orbit, pan and zoom")
+    finally:
+        page.close()
+
+
+def test_keys_reach_each_draws_own_lights_as_the_labs_do(browser, pages, renderer):
+    """lamp_off_for_one: block[1] has the lamp (slot 1) off for itself. Key 2 turns slot 1 over in the
+    frame's lights and in block[1]'s own (the lamp then lights only the raised block), 1 the sun in
+    both; after each real key press the words are the lab's ("(draws differ)" in the lights), each
+    draw's variant is that of its own enabled lights, and the frame is `render` of the lab's changed
+    scene. Catches the page's lights shared by every draw, a key that reaches the frame's lights only
+    (or a draw's own only), and a variant looked up with another draw's light counts."""
+    path = SCENES / "lights" / "lamp_off_for_one.toml"
+    scene = load_scene(path)
+    state = LabState(scene)
+    page = open_page(browser, pages(path))
+    try:
+        for key in ("2", "1", "2"):
+            page.key(*KEYS[key])
+            line = state.on_key(key)
+            assert page.eval("d3d9gl.words()") == state.summary() and "(draws differ)" in state.summary()[2], key
+            assert page.eval("d3d9gl.panel()")[2] == line, key
+            lab = state.scene()
+            for i, d in enumerate(state.frame_draws()[0]):
+                vs, _ = page.eval(f"d3d9gl.sources({i})")
+                types = [v.type for v in state_lights(lab.state_at(d))]
+                assert vs == retarget(assemble(VariantKey.for_draw(d.fvf, d.render_state, types), "vert").strip(),
+                                      "es300"), (key, d.where)
+            assert_close(frame(page, lab), lab_frame(renderer, state), "lights/lamp_off_for_one", f" after {key}")
+    finally:
+        page.close()
+
+
+OWN_VIEW = """
+[target]
+width = 200
+height = 150
+clear = 0xFF203040
+[camera]
+eye = [0.0, 4.0, -7.0]
+at = [0.0, 0.0, 0.0]
+fov_y = 60.0
+near = 0.5
+far = 60.0
+[render_state]
+ambient = 0x00202020
+specularenable = true
+[material]
+diffuse = [1.0, 1.0, 1.0, 1.0]
+ambient = [1.0, 1.0, 1.0, 1.0]
+specular = [0.6, 0.6, 0.6, 1.0]
+power = 12.0
+[[light]]
+index = 0
+type = "directional"
+diffuse = [0.6, 0.6, 0.7, 1.0]
+specular = [1.0, 1.0, 1.0, 1.0]
+direction = [0.3, -1.0, 0.5]
+[[light]]
+index = 1
+type = "point"
+diffuse = [1.0, 0.5, 0.2, 1.0]
+position = [0.0, 1.5, 0.0]
+range = 20.0
+attenuation0 = 0.5
+attenuation1 = 0.2
+[heightfield]
+kind = "flat"
+[[block]]
+cells = 8
+cell_width = 0.5
+origin = [-4.5, 0.0, -2.0]
+diffuse = 0xFFD0C8B0
+[[block]]
+cells = 8
+cell_width = 0.5
+origin = [0.5, 0.0, -2.0]
+diffuse = 0xFFB0C8D0
+view = VIEW
+"""
+
+
+def test_a_draws_own_view_stays_while_the_camera_orbits(browser, renderer, tmp_path):
+    """A block with a View of its own (a D3D9 program's SetTransform(VIEW) for one object): the lab's
+    camera moves the frame's View only, so after an orbit that block stays where its View puts it, lit
+    by the lights in its View, while the other block moves. The page's frame after the orbit is `render`
+    of the lab's moved scene. Catches a page that recomputes World·View or the lights of every draw
+    with the camera's view, or none."""
+    from app.d3d import look_at_lh
+    view = look_at_lh((1.0, 5.0, -6.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    path = tmp_path / "own_view.toml"
+    path.write_text(OWN_VIEW.replace("VIEW", str([[float(x) for x in row] for row in view])))
+    scene = load_scene(path)
+    assert scene.items[1].view is not None and scene.per_draw
+    out = tmp_path / "own_view.html"
+    out.write_text(build_page(scene), encoding="utf-8")
+    page = open_page(browser, out)
+    try:
+        before = frame(page, scene)
+        assert_close(before, renderer.render(scene), "lights/point")
+        page.eval("d3d9gl.drag('left', 60, -15)")
+        cam = page.eval("d3d9gl.camera()")
+        state = LabState(scene)
+        state.rig.eye, state.rig.at, state.rig.up = (np.array(cam[k], np.float64) for k in ("eye", "at", "up"))
+        state.moved = True
+        moved = state.scene()
+        assert np.array_equal(moved.state_at(moved.items[1]).view, scene.items[1].view)
+        expected = renderer.render(moved)
+        assert compare(expected, renderer.render(scene), MAX_DIFF).differing_pixels > 1000   # the orbit shows
+        assert_close(frame(page, moved), expected, "lights/point", " after an orbit")
     finally:
         page.close()
 
