@@ -2,11 +2,14 @@
 
 Everything the page draws is decided here, in Python, by the project's own pieces, and embedded: the
 shader variants of every state the keys reach (VariantKey.for_draw and variants.assemble, as GLSL ES
-3.00: variants.retarget), looked up by the script in a table; the block bytes (lights_block per light
-slot, draw_block per draw); the meshes of every grid size and terrain G and B reach, with the lab's
-words for each (LabState builds them). The script (page.js) only picks among them, sets the Draw
-block's state words, and after a camera move recomputes the view-dependent words (World·View, the
-normal matrix, the lights' view-space position and direction) in float64 as the renderer does.
+3.00: variants.retarget), looked up by the script in a table; the block bytes (draw_block per draw
+under its own state, Scene.state_at: its material, Projection, View; lights_block per light slot of
+each set of lights a draw has: the frame's, or its own); the meshes of every grid size and terrain G
+and B reach, with the lab's words for each (LabState builds them). The script (page.js) only picks
+among them, sets the Draw block's state words, turns light slots over as LabState does, and after a
+camera move recomputes the view-dependent words (World·View, the normal matrix, the lights'
+view-space position and direction) in float64 as the renderer does, for the draws without a View of
+their own (the lab's camera moves the frame's View only).
 
 So the first frame is `render`'s frame (the same vertex bytes, block bytes and lighting code, D3D9's
 pixel centres and y mirror in the vertex stage), up to SwiftShader against llvmpipe: tests/web/
