@@ -41,7 +41,9 @@ MEASURED = {"lab/blocks_flat": 481, "lab/blocks_gouraud": 20, "lab/blocks_materi
             "lights/spot_gouraud": 8, "states/projective_world": 0, "states/sources_reflect_nonlocal": 8,
             "states/unlit_strip_fan": 0, "states/xyzrhw": 0,
             # the numerical hard cases: none over max_diff but terrain_far's silhouette flips
-            **{f"hard/{p.stem}": 0 for p in (SCENES / "hard").glob("*.toml")}, "hard/terrain_far": 4}
+            **{f"hard/{p.stem}": 0 for p in (SCENES / "hard").glob("*.toml")}, "hard/terrain_far": 4,
+            # test_a_draws_own_view_stays_while_the_camera_orbits' scene: 0 at load, 2 after its orbit
+            "own_view": 2}
 SHIPPED = sorted(p for d in ("lab", "lights", "states", "hard") for p in (SCENES / d).glob("*.toml"))
 
 
@@ -316,7 +318,7 @@ def test_a_draws_own_view_stays_while_the_camera_orbits(browser, renderer, tmp_p
     page = open_page(browser, out)
     try:
         before = frame(page, scene)
-        assert_close(before, renderer.render(scene), "lights/point")
+        assert_close(before, renderer.render(scene), "own_view")
         page.eval("d3d9gl.drag('left', 60, -15)")
         cam = page.eval("d3d9gl.camera()")
         state = LabState(scene)
@@ -326,7 +328,7 @@ def test_a_draws_own_view_stays_while_the_camera_orbits(browser, renderer, tmp_p
         assert np.array_equal(moved.state_at(moved.items[1]).view, scene.items[1].view)
         expected = renderer.render(moved)
         assert compare(expected, renderer.render(scene), MAX_DIFF).differing_pixels > 1000   # the orbit shows
-        assert_close(frame(page, moved), expected, "lights/point", " after an orbit")
+        assert_close(frame(page, moved), expected, "own_view", " after an orbit")
     finally:
         page.close()
 
