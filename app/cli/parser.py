@@ -12,10 +12,10 @@ import sys
 
 from .. import __version__
 from ..args import Parser
-from . import bench, check, diff, explain, glsl, lab, process, render
+from . import bench, check, diff, explain, glsl, lab, process, render, web
 from .common import UsageError
 
-COMMANDS = (render, check, process, glsl, diff, explain, lab, bench)   # the order of --help
+COMMANDS = (render, check, process, glsl, web, diff, explain, lab, bench)   # the order of --help
 
 
 def build_parser() -> argparse.ArgumentParser:
