@@ -49,6 +49,7 @@ class Shot:
     description: str = ""           # what the scene shows, from the file's opening comment
     group: int = len(GROUPS)        # its place in the gallery: GROUPS' index, or after them
     per_draw: tuple = ()            # (draw, what it has of its own: "material", "lights", ...), file order
+    page: str = ""                  # the scene's web page below the folder (shots --web), '' if none
 
 
 def group(scene_file) -> int:
@@ -132,7 +133,9 @@ def _figure(s: Shot) -> str:
             f"<dt>lights</dt><dd>{e(lights_text(s))}</dd>"
             + (f"<dt>per draw</dt>" + "".join(f"<dd>{e(w)}: its own {e(what)}</dd>" for w, what in s.per_draw)
                if s.per_draw else "") +
-            f"<dt>variants</dt>{variants or '<dd>none</dd>'}</dl></figcaption></figure>")
+            f"<dt>variants</dt>{variants or '<dd>none</dd>'}"
+            + (f'<dt>web</dt><dd><a href="{e(quote(s.page))}">interactive page</a> (WebGL2)</dd>' if s.page else "")
+            + "</dl></figcaption></figure>")
 
 
 def gallery_html(shots, title: str = "shots", note: str = "") -> str:
