@@ -67,6 +67,8 @@ class Settings:
     reference_shades: tuple = VARIANT_SHADES
     lights_width: int = 1280      # the lights group's target (the issue's size)
     lights_height: int = 720
+    small_width: int = 320        # the lights group's second size, for gouraud and the peer only: where
+    small_height: int = 180       # vertex work dominates the frame (pixels do at the first)
     only: tuple = ()              # groups to run (GROUPS); empty: all
     quick: bool = False
 
@@ -80,7 +82,7 @@ class Settings:
 
 FULL = Settings()
 QUICK = Settings(width=320, height=240, warmup=2, rounds=4, frames=5, cpu_repeats=10, reference_runs=1,
-                 lights_width=320, lights_height=180, quick=True)
+                 lights_width=320, lights_height=180, small_width=160, small_height=90, quick=True)
 
 
 def lab_scene(base: Scene, cells: int, shade: str) -> Scene:
@@ -131,6 +133,7 @@ class FrameConfig:
     uber: bool = False
     path: str = "glsl"            # who draws it: "glsl" (Renderer), "legacy" (LegacyRenderer) or "peer" (Peer)
     light_set: str = ""           # the lights group: which of LIGHT_SETS
+    small: bool = False           # the lights group: at its second size (Settings.small_width, small_height)
 
     @property
     def triangles(self) -> int:
@@ -148,12 +151,14 @@ def density_key(shade: str, cells: int) -> str:
     return f"density/{shade}/{cells}"
 
 
-def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, settings: Settings = FULL) -> dict:
+def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, settings: Settings = FULL,
+                  small_base: Scene = None) -> dict:
     """Every frame configuration of the groups `settings` runs, keyed and ordered as the rows: density
     (each shade at 8..64 cells), the uber shader at COMPARE_CELLS, per-draw upload of gouraud at
     UPLOAD_CELLS, with `legacy` GL's fixed function at each of LEGACY_SHADES and 8..64 cells, and, on
     `lights_base` (the terrain at the lights size), each light set at each of LIGHTS_SHADES, specialised
-    and uber, and the peer program under the eight points. Each scene and its draws are built once and
+    and uber, and the peer program under the eight points, and on `small_base` (the terrain at the second
+    size) specialised gouraud and the peer again. Each scene and its draws are built once and
     shared by every path, so every frame times drawing alone. The density frames are built whenever a
     group compares with them."""
     built = {}
@@ -165,17 +170,19 @@ def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, s
         scene, draws = built[cells, shade]
         return FrameConfig(key, name, group, cells, shade, scene, draws, **how)
 
-    def lit(light_set, shade, kind) -> FrameConfig:
-        """kind: "specialised", "uber" or "peer" (the straightforward moderngl program, app.bench.peer)."""
-        if (light_set, shade) not in built:
-            scene = lights_scene(lights_base, light_set, shade)
-            built[light_set, shade] = scene, tuple(frame_draws(scene))
-        scene, draws = built[light_set, shade]
+    def lit(light_set, shade, kind, small=False) -> FrameConfig:
+        """kind: "specialised", "uber" or "peer" (the straightforward moderngl program, app.bench.peer);
+        small: at the second size (its key ends in "/small", its name in the size)."""
+        if (light_set, shade, small) not in built:
+            scene = lights_scene(small_base if small else lights_base, light_set, shade)
+            built[light_set, shade, small] = scene, tuple(frame_draws(scene))
+        scene, draws = built[light_set, shade, small]
         label = LIGHT_SETS[light_set][0]
         name = {"specialised": f"{shade} {label}", "uber": f"uber {shade} {label}", "peer": f"peer {label}"}[kind]
         how = {"uber": {"uber": True}, "peer": {"upload": "up", "path": "peer"}}.get(kind, {})
-        return FrameConfig(f"lights/{light_set}/{kind}/{shade}", name, "lights", LIGHTS_CELLS, shade, scene,
-                           draws, light_set=light_set, **how)
+        suffix, size = ("/small", f" {scene.target.width}x{scene.target.height}") if small else ("", "")
+        return FrameConfig(f"lights/{light_set}/{kind}/{shade}{suffix}", name + size, "lights", LIGHTS_CELLS, shade,
+                           scene, draws, light_set=light_set, small=small, **how)
 
     configs = []
     if any(settings.runs(g) for g in ("density", "variants", "upload", "reference", "legacy")):
@@ -198,6 +205,8 @@ def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, s
             for shade in LIGHTS_SHADES:
                 configs += [lit(light_set, shade, "specialised"), lit(light_set, shade, "uber")]
         configs.append(lit("points8", "gouraud", "peer"))
+    if small_base is not None and settings.runs("lights"):
+        configs += [lit("points8", "gouraud", kind, small=True) for kind in ("specialised", "peer")]
     return {c.key: c for c in configs}
 
 

@@ -89,6 +89,11 @@ def markdown(report: dict) -> str:
                      "(8 lamps, two over each block: per-draw culling leaves each block its two), as multiples "
                      "of a floor "
                      f"at {w}x{h}; the peer is the straightforward moderngl program (app/bench/peer.py).")
+        if report.get("small_size"):
+            sw, sh = report["small_size"]
+            lines.append(f"At {sw}x{sh} (rows named so, against a floor of that size) gouraud under the eight "
+                         "points and the peer are timed again: there vertex work dominates the frame, at "
+                         f"{w}x{h} pixels do.")
     if report.get("only"):
         lines.append(f"Groups run: {', '.join(report['only'])} (--only).")
     legacy = report.get("legacy")

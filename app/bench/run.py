@@ -29,7 +29,8 @@ the GLSL frames and compared with the GLSL density frame at the same cells and s
 draw, its only path; left out, with a note, where no such context can be made), lights (the terrain at
 1280x720 under eight point lights and under eight local lamps, specialised and uber, beside the peer:
 the straightforward moderngl program of app/bench/peer.py; rows as multiples of a floor at that size,
-errors against each light set's own truth), submit (the CPU submission of an unchanged frame, in parts:
+errors against each light set's own truth; and gouraud beside the peer again at 320x180, where vertex
+work dominates as pixels do at 1280x720), submit (the CPU submission of an unchanged frame, in parts:
 timing.SubmitParts). Density, variant and reference-comparison frames use static buffers and pre-built
 draws, so their times are the frame alone. Settings.only (--only) runs some groups; the floor always.
 
@@ -69,16 +70,21 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
     make_current(ctx)        # before Renderer(ctx): it sets the provoking vertex on the current context
     size = (settings.width, settings.height)
     lights_size = (settings.lights_width, settings.lights_height)
+    small_size = (settings.small_width, settings.small_height)
     base = base_scene(*size)
     lights_base = base_scene(*lights_size) if settings.runs("lights") else None
-    frames = frame_configs(base, legacy=legacy is not None, lights_base=lights_base, settings=settings)
+    small_base = base_scene(*small_size) if settings.runs("lights") else None
+    frames = frame_configs(base, legacy=legacy is not None, lights_base=lights_base, settings=settings,
+                           small_base=small_base)
     blocks = block_work(base) if settings.runs("upload") else []
     truth = truth_of(base, log) if any(c.group != "lights" for c in frames.values()) else None
     lights_truth = lights_truth_of(lights_base, log) if lights_base is not None else {}
+    small_truth = ground_truth(lights_scene(small_base, "points8", "gouraud")) if small_base is not None else None
     renderer, floor = Renderer(ctx), Floor(ctx, size)
     floors = {"floor": floor}
     if lights_base is not None:
         floors["floor/lights"] = Floor(ctx, lights_size)
+        floors["floor/lights/small"] = Floor(ctx, small_size)
     paths = {"glsl": (ctx, renderer)}
     if legacy is not None:
         paths["legacy"] = (legacy.ctx, legacy)
@@ -89,7 +95,8 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
     try:
         timed = time_everything(ctx, paths, floors, frames, blocks, submit, settings, log)
         m = Measured(frames, timed, render_images(paths, frames), truth, lights_truth, timed["floor"].ms,
-                     timed["floor/lights"].ms if "floor/lights" in timed else None)
+                     timed["floor/lights"].ms if "floor/lights" in timed else None, small_truth,
+                     timed["floor/lights/small"].ms if "floor/lights/small" in timed else None)
         results = [floor_row(m, floor.image())]
         if truth is not None:
             results += [*(density_rows(m) if settings.runs("density") else []),
@@ -99,7 +106,7 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
                 results += reference_rows(m, settings, log)
             results += legacy_rows(m)
         if lights_base is not None:
-            results += lights_rows(m, floors["floor/lights"].image())
+            results += lights_rows(m, floors["floor/lights"].image(), floors["floor/lights/small"].image())
         if submit is not None:
             results += submit_rows(m, submit)
     finally:
@@ -136,6 +143,8 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
     if lights_base is not None:
         report["lights_size"] = list(lights_size)
         report["floors"][f"{lights_size[0]}x{lights_size[1]}"] = m.lights_floor_ms
+        report["small_size"] = list(small_size)
+        report["floors"][f"{small_size[0]}x{small_size[1]}"] = m.small_floor_ms
     return report
 
 
@@ -220,6 +229,8 @@ class Measured:
     lights_truth: dict             # light set -> its truth at the lights group's size
     floor_ms: float
     lights_floor_ms: float = None
+    small_truth: dict = None       # the eight points' truth at the lights group's second size
+    small_floor_ms: float = None
 
     def errors(self, img, covered=None, truth=None) -> dict:
         """Error against the truth over the pixels both cover (a GL image covers where alpha is 255)."""
@@ -322,33 +333,39 @@ def legacy_rows(m: Measured) -> list:
     return rows
 
 
-def lights_rows(m: Measured, floor_image) -> list:
+def lights_rows(m: Measured, floor_image, small_floor_image) -> list:
     """The lights group at its own size, as multiples of its own floor: each light set under gouraud and
     perpixel, specialised and uber (the same image: uber/specialised is the whole story), and the peer
-    program under the eight points, each with its error against its light set's truth. The specialised
-    gouraud rows carry their time as a ratio of the peer's."""
-    floor = m.lights_floor_ms
-    size = [int(floor_image.shape[1]), int(floor_image.shape[0])]
-    rows = [m.row("lights", m.timed["floor/lights"], f"floor {size[0]}x{size[1]}", floor_ms=floor, size=size,
-                  mean_err=0.0, max_err=0.0, p99_err=0.0, psnr=PSNR_CAP,
-                  note="the lights group's reference point for ratio_to_floor; its error is defined as 0",
-                  pixels=size[0] * size[1])]
-    peer_key = next((k for k, c in m.frames.items() if c.path == "peer"), None)
-    for k, cfg in m.frames.items():
-        if cfg.group != "lights":
-            continue
-        img = m.images[k]
-        extra = {"light_set": cfg.light_set, "shade": cfg.shade, "cells": LIGHTS_CELLS, "size": size,
-                 "path": cfg.path, "uber": cfg.uber, "triangles": cfg.triangles}
-        if cfg.path == "glsl":
-            special = f"lights/{cfg.light_set}/specialised/{cfg.shade}"
-            extra["ratio_to_specialised"] = m.timed[k].ms / m.timed[special].ms
-            extra["max_diff_vs_specialised"] = agreement(img, m.images[special], img[..., 3] == 255)["max_diff"]
-            if not cfg.uber and cfg.shade == "gouraud" and cfg.light_set == "points8" and peer_key:
-                extra["ratio_to_peer"] = m.timed[k].ms / m.timed[peer_key].ms
-        rows.append(m.row("lights", m.timed[k], floor_ms=floor, **extra,
-                          **m.errors(img, truth=m.lights_truth[cfg.light_set])))
+    program under the eight points, each with its error against its light set's truth; then specialised
+    gouraud and the peer again at the second size, against its own floor and truth. The specialised
+    gouraud rows under the eight points carry their time as a ratio of the peer's at the same size."""
+    rows = []
+    for image, floor_key, small in ((floor_image, "floor/lights", False), (small_floor_image, "floor/lights/small", True)):
+        floor = m.small_floor_ms if small else m.lights_floor_ms
+        size = [int(image.shape[1]), int(image.shape[0])]
+        rows.append(m.row("lights", m.timed[floor_key], f"floor {size[0]}x{size[1]}", floor_ms=floor, size=size,
+                          mean_err=0.0, max_err=0.0, p99_err=0.0, psnr=PSNR_CAP,
+                          note="the lights group's reference point for ratio_to_floor at this size; its error "
+                               "is defined as 0", pixels=size[0] * size[1]))
+        rows += [lights_row(m, k, cfg, floor, size) for k, cfg in m.frames.items()
+                 if cfg.group == "lights" and cfg.small == small]
     return rows
+
+
+def lights_row(m: Measured, k: str, cfg, floor: float, size: list) -> dict:
+    img = m.images[k]
+    extra = {"light_set": cfg.light_set, "shade": cfg.shade, "cells": LIGHTS_CELLS, "size": size,
+             "path": cfg.path, "uber": cfg.uber, "triangles": cfg.triangles}
+    if cfg.path == "glsl":
+        suffix = "/small" if cfg.small else ""
+        special = f"lights/{cfg.light_set}/specialised/{cfg.shade}{suffix}"
+        extra["ratio_to_specialised"] = m.timed[k].ms / m.timed[special].ms
+        extra["max_diff_vs_specialised"] = agreement(img, m.images[special], img[..., 3] == 255)["max_diff"]
+        peer_key = f"lights/points8/peer/gouraud{suffix}"
+        if not cfg.uber and cfg.shade == "gouraud" and cfg.light_set == "points8" and peer_key in m.frames:
+            extra["ratio_to_peer"] = m.timed[k].ms / m.timed[peer_key].ms
+    truth = m.small_truth if cfg.small else m.lights_truth[cfg.light_set]
+    return m.row("lights", m.timed[k], floor_ms=floor, **extra, **m.errors(img, truth=truth))
 
 
 def submit_rows(m: Measured, submit: SubmitParts) -> list:

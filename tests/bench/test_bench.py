@@ -91,9 +91,10 @@ def test_lights_group_has_every_configuration_at_its_own_size(report):
     """The terrain under eight lights at the lights size, gouraud and perpixel, specialised and uber, under
     both light sets, and the peer; each timed against that size's floor and measured against its light
     set's truth. Catches rows measured at the bench size, against the wrong floor or the wrong truth."""
-    rows = _results(report, "lights")
-    names = {r["name"] for r in rows}
     w, h = report["lights_size"]
+    sw, sh = report["small_size"]
+    rows = [r for r in _results(report, "lights") if r["size"] != [sw, sh]]
+    names = {r["name"] for r in rows}
     assert names == LIGHT_ROWS | {f"floor {w}x{h}"}
     (floor,) = [r for r in rows if r["name"].startswith("floor")]
     assert report["floors"][f"{w}x{h}"] == floor["ms"]
@@ -107,6 +108,28 @@ def test_lights_group_has_every_configuration_at_its_own_size(report):
     assert by["gouraud 8 points"]["mean_err"] == by["uber gouraud 8 points"]["mean_err"]
     assert by["gouraud 8 points"]["mean_err"] != by["gouraud 8 lamps"]["mean_err"]
     assert by["gouraud 8 points"]["ratio_to_peer"] == pytest.approx(by["gouraud 8 points"]["ms"] / by["peer 8 points"]["ms"])
+
+
+def test_the_peer_is_measured_at_both_sizes_of_the_lights_group(report):
+    """Gouraud under the eight points and the peer again at the second size (vertex work dominates
+    there), each against that size's own floor and truth, the ratio taken between rows of the same size.
+    Catches small rows timed against the large floor, a ratio to the peer of the other size, or images
+    rendered at the wrong size."""
+    w, h = report["lights_size"]
+    sw, sh = report["small_size"]
+    assert (sw, sh) != (w, h)
+    rows = {r["name"]: r for r in _results(report, "lights") if r["size"] == [sw, sh]}
+    assert set(rows) == {f"floor {sw}x{sh}", f"gouraud 8 points {sw}x{sh}", f"peer 8 points {sw}x{sh}"}
+    floor, ours, peer = (rows[f"{k} {sw}x{sh}"] for k in ("floor", "gouraud 8 points", "peer 8 points"))
+    assert report["floors"][f"{sw}x{sh}"] == floor["ms"]
+    assert ours["floor_ms"] == peer["floor_ms"] == floor["ms"] != report["floors"][f"{w}x{h}"]
+    assert ours["ratio_to_peer"] == pytest.approx(ours["ms"] / peer["ms"])
+    assert floor["pixels"] == sw * sh
+    big = {r["name"]: r for r in _results(report, "lights") if r["size"] == [w, h]}
+    # the same terrain and camera at a quarter of the width: the same exact image, smaller; its error
+    # against its own truth stays far below the peer's
+    assert peer["mean_err"] > 3 * ours["mean_err"], (peer, ours)
+    assert ours["triangles"] == big["gouraud 8 points"]["triangles"]
 
 
 def test_the_peer_is_timed_and_pays_for_its_shortcuts_in_error(report):
