@@ -25,6 +25,8 @@ in vec4 v_specular;
 #else
 #define v_specular vec4(0.0)
 #endif
+#elif CONSTANT_ALPHA
+SHADE_QUALIFIER in vec3 v_color;          // colour0.rgb + colour1.rgb (under SPECULARENABLE)
 #else
 SHADE_QUALIFIER in vec4 v_color;          // colour0.rgb + colour1.rgb (under SPECULARENABLE), colour0.a
 #endif
@@ -38,6 +40,8 @@ void main()
     d3d_lighting(v_view_position, v_view_normal, v_diffuse, v_specular, color0, color1);
     // Specular is added after the diffuse, rgb only; alpha is colour0's.
     vec4 color = vec4(color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0)), color0.a);
+#elif CONSTANT_ALPHA
+    vec4 color = vec4(v_color, ALPHA_VALUE);   // the same sum, formed per vertex; alpha the same everywhere
 #else
     vec4 color = v_color;                 // the same sum, formed per vertex (d3d9.vert)
 #endif

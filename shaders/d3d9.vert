@@ -44,8 +44,13 @@ out vec4 v_clip;
 // The output merge's sum, colour0.rgb + (SPECULARENABLE ? colour1.rgb : 0), and colour0.a, formed per
 // vertex: one varying instead of two, and interpolating the sum is interpolating the two and adding
 // them (per pixel the sum is saturated, as D3D9 saturates it). Decided here, so that the fragment stage
-// is the same code in the specialised and the uber variant.
+// is the same code in the specialised and the uber variant. CONSTANT_ALPHA: colour0.a is ALPHA_VALUE
+// (0 or 1) at every vertex (app/gl/variants.py, constant_alpha), so only rgb is passed.
+#if CONSTANT_ALPHA
+SHADE_QUALIFIER out vec3 v_color;
+#else
 SHADE_QUALIFIER out vec4 v_color;
+#endif
 #endif
 
 void main()
@@ -102,7 +107,12 @@ void main()
     v_color1 = color1;
     v_clip = clip;
 #else
-    v_color = vec4(color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0)), color0.a);
+    vec4 color = vec4(color0.rgb + (STATE_SPECULAR ? color1.rgb : vec3(0.0)), color0.a);
+#if CONSTANT_ALPHA
+    v_color = color.rgb;
+#else
+    v_color = color;
+#endif
 #endif
 #endif
     // D3D clip space to GL: x shifted half a pixel, y mirrored so that GL's window row 0 is D3D's top

@@ -361,6 +361,8 @@ class Renderer:
     def program(self, key: VariantKey, feedback: bool = False, target_clamps: bool = True) -> moderngl.Program:
         """The compiled variant of `key`; `target_clamps`: the colour buffer it draws into is fixed-point,
         which saturates every colour written to it (so the fragment stage need not)."""
+        if key.alpha and not target_clamps:
+            key = dataclasses.replace(key, alpha="")   # a float target stores the interpolated alpha as is
         slot = (key, feedback) if target_clamps or feedback else (key, feedback, False)
         prog = self.programs.get(slot)
         if prog is None:

@@ -15,7 +15,7 @@ hard outer edge, so such a light adds exactly zero to every vertex and every fra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Optional
 
@@ -205,15 +205,24 @@ class VariantKey:
     sources: tuple = ("material", "material", "material", "material")  # Cd, Cs, Ca, Ce after fall-back
     guards: bool = True          # clamp the light loop's products and sums (False: proven bounded)
     light_drops: tuple = ()      # perpixel: per light, the terms that are zero or dead for it (light_drops)
+    alpha: str = ""              # flat/gouraud: "0" or "1" where colour0.a is that for every vertex, else ""
 
     @classmethod
     def for_draw(cls, fvf: FVF, state: RenderState, light_types, uber: bool = False,
-                 guards: bool = True, light_drops=()) -> "VariantKey":
+                 guards: bool = True, light_drops=(), alpha: str = "") -> "VariantKey":
         """The smallest key that renders this draw exactly: dead states are normalised away, and the
         light types are sorted (count per type). `light_types`: those of the lights that reach it;
         `guards`: False where light_sums_bounded proved the clamps of the light loop unnecessary;
         `light_drops`: per light, what light_drops found it can leave out (kept for perpixel only, where
-        it shortens the per-fragment code; per vertex it would only multiply the variants)."""
+        it shortens the per-fragment code; per vertex it would only multiply the variants); `alpha`: what
+        constant_alpha found (kept where colour0 is interpolated or flat, not per pixel nor in the uber)."""
+        key = cls._for_draw(fvf, state, light_types, uber, guards, light_drops)
+        if alpha and not key.uber and key.shade != "perpixel":
+            key = replace(key, alpha=alpha)
+        return key
+
+    @classmethod
+    def _for_draw(cls, fvf, state, light_types, uber, guards, light_drops) -> "VariantKey":
         shade = "gouraud" if state.shademode == "phong" else state.shademode
         if fvf.rhw:
             # Pre-transformed vertices are never lit, whatever LIGHTING says: only the vertex colours
@@ -253,7 +262,8 @@ class VariantKey:
              "FVF_SPECULAR": int(self.fvf.specular), "SHADE_FLAT": int(self.shade == "flat"),
              "SHADE_PERPIXEL": int(self.shade == "perpixel"),
              "USES_COLOR1": int(self.uses_color(1)), "USES_COLOR2": int(self.uses_color(2)),
-             "GUARDS": int(self.guards or self.uber)}
+             "GUARDS": int(self.guards or self.uber), "CONSTANT_ALPHA": int(bool(self.alpha)),
+             "ALPHA_VALUE": f"{float(self.alpha or 0):.1f}"}
         if self.uber:
             return d
         d.update(LIGHTING=int(self.lighting), SPECULARENABLE=int(self.specular),
@@ -279,8 +289,31 @@ class VariantKey:
             bits.append("normalize")
         if not self.guards:
             bits.append("bounded")
+        if self.alpha:
+            bits.append(f"alpha={self.alpha}")
         bits.append("src=" + ",".join(s.replace("material", "mat").replace("color", "c") for s in self.sources))
         return "/".join(bits)
+
+
+def constant_alpha(draw, state: RenderState, material) -> str:
+    """"1" or "0" where colour0's alpha, saturate(Cd.a) (lit) or the vertex diffuse alpha (unlit), is that
+    for every vertex of `draw`, else "". Then the vertex stage need not pass alpha: interpolating a constant
+    (perspective-correct, so within a few ulps of it) and storing it in a fixed-point buffer gives exactly
+    255 or 0, as the constant does. Other constants are left interpolated: those few ulps can round either
+    way there."""
+    fvf = draw.fvf
+    lit = state.lighting and not fvf.rhw
+    source = d3d.material_source(state, "diffuse", fvf) if lit else ("color1" if fvf.diffuse else "white")
+    if source == "white":
+        return "1"
+    if source == "material":
+        a = float(np.float32(material.diffuse[3]))
+        return "1" if a >= 1.0 else "0" if a <= 0.0 else ""
+    field = "diffuse" if source == "color1" else "specular"
+    if not draw.vertex_count:
+        return ""
+    top = np.unique(draw.vertices[field] >> 24)          # the D3DCOLOR's alpha byte
+    return {255: "1", 0: "0"}.get(int(top[0]), "") if len(top) == 1 else ""
 
 
 def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = False) -> tuple:
@@ -298,8 +331,10 @@ def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = Fa
         lights = lights_reaching(scene_lights, box)
         guards = not light_sums_bounded(lights, draw, world_view, material, box)
         drops = [light_drops(v, box) for v in lights] if st.shademode == "perpixel" else ()
-        return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards, light_drops=drops), lights
-    return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber), lights
+        return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards, light_drops=drops,
+                                   alpha=constant_alpha(draw, st, material)), lights
+    alpha = "" if uber else constant_alpha(draw, st, material)
+    return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber, alpha=alpha), lights
 
 
 def scene_variants(scene, draws, uber: bool = False) -> list:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from app.d3d import FVF, RenderState
-from app.gl.renderer import Renderer
+from app.gl.renderer import Renderer, render_with_coverage
 from app.scene import load_scene, parse_scene
 from app.gl.variants import VariantKey, assemble
 
@@ -319,3 +319,88 @@ def test_light_calls_take_the_enabled_lights_by_type_then_index():
     # slots by type (directional, point, spot), each type in index order: light[2] (directional) first
     assert key.defines()["LIGHT_CALLS"] == ("directional_light(LIGHT0, P, N, E, s); point_light(LIGHT1, P, N, E, s); "
                                             "spot_light(LIGHT2, P, N, E, s);")
+
+
+# --- colour0's alpha, constant per draw (variants.constant_alpha) ----------------------------------------
+
+def _terrain_draw(alpha_bytes=None, **state):
+    """The lab terrain's first block (vertex diffuse, COLOR1 as the diffuse source), its vertices' alpha
+    bytes replaced by `alpha_bytes` (one per vertex, or one for all) and its render state changed."""
+    from dataclasses import replace
+    from app.scene import frame_draws
+    scene = load_scene(ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml")
+    draw = frame_draws(scene)[0]
+    draw = replace(draw, render_state=replace(draw.render_state, **state))
+    if alpha_bytes is not None:
+        v = draw.vertices.copy()
+        v["diffuse"] = (v["diffuse"] & 0x00FFFFFF) | (np.asarray(alpha_bytes, np.uint32) << 24)
+        draw = replace(draw, vertices=v)
+    return scene, draw
+
+
+@pytest.mark.parametrize("alpha_bytes, state, material_alpha, expected", [
+    (0xFF, {}, 1.0, "1"), (0x00, {}, 1.0, "0"),
+    (0x80, {}, 1.0, ""),                                   # a constant, but not one that survives interpolation
+    ("mixed", {}, 1.0, ""),                                # alpha varies over the draw
+    (0x80, {"diffusematerialsource": "material"}, 1.0, "1"),
+    (0x80, {"diffusematerialsource": "material"}, 2.5, "1"),   # saturated
+    (0x80, {"diffusematerialsource": "material"}, 0.5, ""),
+    (0x00, {"lighting": False}, 1.0, "0"),                 # unlit: the vertex diffuse itself
+])
+def test_constant_alpha_only_where_every_vertex_has_alpha_0_or_1(alpha_bytes, state, material_alpha, expected):
+    """Catches colour0.a taken as constant when it varies over the draw, or when it is a constant that
+    perspective-correct interpolation moves by an ulp across a rounding boundary (0x80), or taken from
+    the wrong colour source (the material's alpha, saturated, where DIFFUSEMATERIALSOURCE says so)."""
+    from dataclasses import replace
+    from app.gl.variants import constant_alpha
+    scene, draw = _terrain_draw(None if alpha_bytes == "mixed" else alpha_bytes, **state)
+    if alpha_bytes == "mixed":
+        _, draw = _terrain_draw(np.arange(draw.vertex_count) % 2 * 0xFF, **state)
+    material = replace(scene.material, diffuse=(*scene.material.diffuse[:3], material_alpha))
+    assert constant_alpha(draw, draw.render_state, material) == expected
+
+
+def test_a_constant_alpha_passes_rgb_only_and_draws_the_interpolated_frame(rend):
+    """Catches a variant that still interpolates alpha (the saving lost) or writes another alpha than the
+    interpolating uber variant stores: the terrain with every vertex alpha 0 (the frame's alpha is 0
+    wherever it draws) and with 0xFF, both identical to the uber frame."""
+    from dataclasses import replace
+    from app.scene import frame_draws
+    from app.gl.variants import draw_variant, slot_order
+    from app import d3d
+    for byte in (0x00, 0xFF):
+        scene, _ = _terrain_draw()
+        draws = []
+        for d in frame_draws(scene):
+            v = d.vertices.copy()
+            v["diffuse"] = (v["diffuse"] & 0x00FFFFFF) | np.uint32(byte << 24)
+            draws.append(replace(d, vertices=v))
+        lights = slot_order(d3d.view_lights(scene.lights, scene.view))
+        key, _ = draw_variant(lights, draws[0], draws[0].world @ scene.view, scene.material)
+        assert key.alpha == ("1" if byte else "0")
+        vs = assemble(key, "vert")
+        assert "#define CONSTANT_ALPHA 1" in vs
+        special, drawn, _ = render_with_coverage(lambda s: rend.render(s, draws=draws), scene)
+        uber = rend.render(scene, draws=draws, uber=True)
+        assert np.array_equal(special, uber)
+        assert drawn.any() and (special[drawn][:, 3] == byte).all()
+
+
+def test_a_float_target_stores_the_interpolated_alpha(rend):
+    """Catches the constant alpha used for a float colour buffer: there interpolating 1.0 leaves 0.99999994
+    at some pixels, which a float buffer keeps (an 8-bit one rounds it to 255), so the frame must equal
+    the interpolating uber variant's bit for bit."""
+    from app.bench.configs import base_scene, lights_scene
+    scene = lights_scene(base_scene(160, 90), "points8", "gouraud")
+    size = (160, 90)
+    frames = []
+    for uber in (False, True):
+        tex, depth = rend.ctx.texture(size, 4, dtype="f4"), rend.ctx.depth_renderbuffer(size)
+        fbo = rend.ctx.framebuffer(color_attachments=[tex], depth_attachment=depth)
+        try:
+            rend.draw_frame(scene, fbo=fbo, uber=uber)
+            frames.append(np.frombuffer(fbo.read(components=4, dtype="f4"), dtype="f4"))
+        finally:
+            for o in (fbo, tex, depth):
+                o.release()
+    assert np.array_equal(frames[0], frames[1])
