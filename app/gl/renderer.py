@@ -277,7 +277,7 @@ class Plan:
     steps: list
 
 
-MAX_MERGED_VERTICES = 0xFFFF   # 16-bit indices 0..0xFFFE: 0xFFFF is the restart index moderngl enables
+MAX_MERGED_VERTICES = d3d.MAX_INDEX16_VERTICES - 1   # merged indices stay below 0xFFFF, the fixed restart index
 
 
 def mergeable(a: Step, b: Step) -> bool:

@@ -8,12 +8,16 @@ readback) and the frames (draw_frame + glFinish + readback) interleaved, and rep
 multiples of its own floor; the processes alternate, so machine load hits both alike.
 
     git worktree add /tmp/old 254a197
-    .venv/bin/python tests/tools/compare_renderers.py /tmp/old . [--runs 3]
+    .venv/bin/python tests/tools/compare_renderers.py /tmp/old . [--runs 3] [--mesa-root /tmp/mesa25/root]
+
+--mesa-root draws both with a Mesa unpacked by tests/tools/unpack_mesa_backports.sh (Mesa 25 beside
+the system's Mesa 22) instead of the system's.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import pickle
 import subprocess
 import sys
@@ -70,7 +74,7 @@ for _ in range(8):
             t0 = time.perf_counter()
             f()
             t[k].append(time.perf_counter() - t0)
-print(json.dumps({"renderer": ctx.info["GL_RENDERER"], "ms": {k: float(np.median(v)) * 1e3 for k, v in t.items()}}))
+print(json.dumps({"renderer": ctx.info["GL_RENDERER"], "version": ctx.info["GL_VERSION"], "ms": {k: float(np.median(v)) * 1e3 for k, v in t.items()}}))
 """
 
 
@@ -78,8 +82,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("checkouts", nargs=2, type=Path, help="OLD NEW: two checkouts of this project")
     ap.add_argument("--runs", type=int, default=3, help="alternating runs of each (default 3)")
+    ap.add_argument("--mesa-root", type=Path, help="a Mesa unpacked with dpkg-deb -x: draw with it")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
+    env = None
+    if args.mesa_root:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from measure_golden_fuzz import mesa_env
+        env = {**os.environ, **mesa_env(args.mesa_root.resolve())}
     from app.bench.configs import base_scene, lights_scene
     scenes = {shade: lights_scene(base_scene(1280, 720), "points8", shade) for shade in ("gouraud", "perpixel")}
     scenes["perpixel 8 lamps"] = lights_scene(base_scene(1280, 720), "lamps8", "perpixel")
@@ -90,8 +100,10 @@ def main(argv=None) -> int:
         for _ in range(args.runs):
             for c in args.checkouts:
                 out = subprocess.run([sys.executable, "-c", CHILD, str(c.resolve()), f.name], capture_output=True,
-                                     text=True, check=True).stdout
+                                     text=True, check=True, env=env).stdout
                 results[str(c)].append(json.loads(out.strip().splitlines()[-1]))
+    first = next(iter(results.values()))[0]
+    print(f"{first['renderer']}, {first.get('version', '')}\n")
     print("| checkout | run | floor ms | " + " | ".join(f"{k} ms (x floor)" for k in scenes) + " |\n|---|---:|---:|"
           + "---:|" * len(scenes))
     for c, rows in results.items():
