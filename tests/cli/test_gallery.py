@@ -149,17 +149,17 @@ def test_scene_facts_derived_by_hand(batch):
     assert unlit["size"] == "160x120"
     assert unlit["shade"] == "flat, gouraud"
     assert unlit["lights"] == "none (lighting off)"
-    assert unlit["variants"] == ["xyz|diffuse/flat/unlit/lights=none/src=mat,mat,mat,mat (draw[0])",
-                                 "xyz|diffuse|specular/gouraud/unlit/lights=none/spec=halfway/src=mat,mat,mat,mat"
+    assert unlit["variants"] == ["xyz|diffuse/flat/unlit/lights=none/alpha=1/src=mat,mat,mat,mat (draw[0])",
+                                 "xyz|diffuse|specular/gouraud/unlit/lights=none/spec=halfway/alpha=1/src=mat,mat,mat,mat"
                                  " (draw[1])",
-                                 "xyz/gouraud/unlit/lights=none/src=mat,mat,mat,mat (draw[2])"]
+                                 "xyz/gouraud/unlit/lights=none/alpha=1/src=mat,mat,mat,mat (draw[2])"]
     # lab/terrain_gouraud: a sun, a point lamp and a spot; four blocks sharing one variant (the README's
     # `explain` output), grouped into one entry
     terrain = figs["lab/terrain_gouraud"]
     assert terrain["size"] == "160x120"
     assert terrain["shade"] == "gouraud"
     assert terrain["lights"] == "3: 1 directional, 1 point, 1 spot"
-    assert terrain["variants"] == ["xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/bounded/src=c1,mat,mat,mat "
+    assert terrain["variants"] == ["xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/bounded/alpha=1/src=c1,mat,mat,mat "
                                    "(block[0], block[1], block[2], block[3])"]
     spot = figs[ODD_NAME]
     assert spot["shade"] == "perpixel" and spot["lights"] == "1: 1 spot"

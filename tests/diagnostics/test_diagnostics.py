@@ -326,7 +326,7 @@ def test_explain_terrain(capsys):
     assert "in view space" in out
     # The spot's view-space direction: View rotates (0, -1, 0) into the camera's frame.
     assert "light[2] -> slot 2: spot, position (476, 794.523, 1846.28), direction (0, -0.874665, 0.484728)" in out
-    assert "xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/bounded/src=c1,mat,mat,mat" in out
+    assert "xyz|normal|diffuse/gouraud/lit/lights=d+p+s/spec=halfway/bounded/alpha=1/src=c1,mat,mat,mat" in out
     assert "shader variants: 1" in out
     assert "#define LIGHT_COUNT 3" in out
     assert ("#define LIGHT_CALLS directional_light(LIGHT0, P, N, E, s); point_light(LIGHT1, P, N, E, s); "
@@ -359,7 +359,7 @@ def test_explain_groups_draws_by_variant(capsys):
     # The spot misses the two nearest blocks and the lamp's Range the farthest one: three light sets,
     # and the two blocks with the same one share their variant.
     assert rc == 0 and "shader variants: 3" in out
-    assert "lights=d+p/spec=halfway/bounded/src=c1,mat,mat,mat  (block[0], block[1])" in out
+    assert "lights=d+p/spec=halfway/bounded/alpha=1/src=c1,mat,mat,mat  (block[0], block[1])" in out
     assert "2 of 3 lights reach it (light[2]: Range or cone misses it)" in out
     assert "81 vertices" in out and "4225 vertices" in out   # 8x8 and 64x64 blocks
 
