@@ -4,7 +4,7 @@ A key holds exactly the render state that changes the shape of the shader: the v
 lights of each type reach the draw, which terms and colour sources are live, the shade mode, LOCALVIEWER
 and NORMALIZENORMALS. Values (colours, positions, matrices) are uniforms and never enter the key, so
 changing one never recompiles, except that a light moving into or out of a draw's reach picks another
-(cached) variant. The key turns into #defines in front of the files in shaders/.
+(cached) variant, and so does a draw whose vertex alphas become or stop being all 0 or all 1. The key turns into #defines in front of the files in shaders/.
 
 Lights are keyed by count per type, as Wine's fixed-function settings are: the enabled lights take
 their slots sorted by type (directional, point, spot), each type in index order (slot_order), so the
@@ -295,24 +295,21 @@ class VariantKey:
         return "/".join(bits)
 
 
-def constant_alpha(draw, state: RenderState, material) -> str:
-    """"1" or "0" where colour0's alpha, saturate(Cd.a) (lit) or the vertex diffuse alpha (unlit), is that
-    for every vertex of `draw`, else "". Then the vertex stage need not pass alpha: interpolating a constant
-    (perspective-correct, so within a few ulps of it) and storing it in a fixed-point buffer gives exactly
-    255 or 0, as the constant does. Other constants are left interpolated: those few ulps can round either
-    way there."""
+def constant_alpha(draw, state: RenderState) -> str:
+    """"1" or "0" where colour0's alpha comes from the vertices (the diffuse source's D3DCOLOR, or the
+    vertex diffuse when unlit) and is that at every vertex of `draw`, else "". Then the vertex stage need
+    not pass alpha: interpolating a constant (perspective-correct, so within a few ulps of it) and storing
+    it in a fixed-point buffer gives exactly 255 or 0, as the constant does. Other constants are left
+    interpolated (those few ulps can round either way there), and so is the material's alpha: it is a
+    value, and values never change the key."""
     fvf = draw.fvf
     lit = state.lighting and not fvf.rhw
     source = d3d.material_source(state, "diffuse", fvf) if lit else ("color1" if fvf.diffuse else "white")
     if source == "white":
-        return "1"
-    if source == "material":
-        a = float(np.float32(material.diffuse[3]))
-        return "1" if a >= 1.0 else "0" if a <= 0.0 else ""
-    field = "diffuse" if source == "color1" else "specular"
-    if not draw.vertex_count:
+        return "1"                                       # no diffuse in the format: white, alpha 1
+    if source == "material" or not draw.vertex_count:
         return ""
-    top = np.unique(draw.vertices[field] >> 24)          # the D3DCOLOR's alpha byte
+    top = np.unique(draw.vertices["diffuse" if source == "color1" else "specular"] >> 24)   # alpha bytes
     return {255: "1", 0: "0"}.get(int(top[0]), "") if len(top) == 1 else ""
 
 
@@ -332,8 +329,8 @@ def draw_variant(scene_lights: list, draw, world_view, material, uber: bool = Fa
         guards = not light_sums_bounded(lights, draw, world_view, material, box)
         drops = [light_drops(v, box) for v in lights] if st.shademode == "perpixel" else ()
         return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], guards=guards, light_drops=drops,
-                                   alpha=constant_alpha(draw, st, material)), lights
-    alpha = "" if uber else constant_alpha(draw, st, material)
+                                   alpha=constant_alpha(draw, st)), lights
+    alpha = "" if uber else constant_alpha(draw, st)
     return VariantKey.for_draw(draw.fvf, st, [v.type for v in lights], uber=uber, alpha=alpha), lights
 
 

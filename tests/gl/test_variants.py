@@ -338,26 +338,22 @@ def _terrain_draw(alpha_bytes=None, **state):
     return scene, draw
 
 
-@pytest.mark.parametrize("alpha_bytes, state, material_alpha, expected", [
-    (0xFF, {}, 1.0, "1"), (0x00, {}, 1.0, "0"),
-    (0x80, {}, 1.0, ""),                                   # a constant, but not one that survives interpolation
-    ("mixed", {}, 1.0, ""),                                # alpha varies over the draw
-    (0x80, {"diffusematerialsource": "material"}, 1.0, "1"),
-    (0x80, {"diffusematerialsource": "material"}, 2.5, "1"),   # saturated
-    (0x80, {"diffusematerialsource": "material"}, 0.5, ""),
-    (0x00, {"lighting": False}, 1.0, "0"),                 # unlit: the vertex diffuse itself
+@pytest.mark.parametrize("alpha_bytes, state, expected", [
+    (0xFF, {}, "1"), (0x00, {}, "0"),
+    (0x80, {}, ""),                                        # a constant, but not one that survives interpolation
+    ("mixed", {}, ""),                                     # alpha varies over the draw
+    (0xFF, {"diffusematerialsource": "material"}, ""),     # the material's alpha: a value, never in the key
+    (0x00, {"lighting": False}, "0"),                      # unlit: the vertex diffuse itself
 ])
-def test_constant_alpha_only_where_every_vertex_has_alpha_0_or_1(alpha_bytes, state, material_alpha, expected):
+def test_constant_alpha_only_where_every_vertex_has_alpha_0_or_1(alpha_bytes, state, expected):
     """Catches colour0.a taken as constant when it varies over the draw, or when it is a constant that
     perspective-correct interpolation moves by an ulp across a rounding boundary (0x80), or taken from
-    the wrong colour source (the material's alpha, saturated, where DIFFUSEMATERIALSOURCE says so)."""
-    from dataclasses import replace
+    the vertices where DIFFUSEMATERIALSOURCE says the material's alpha counts."""
     from app.gl.variants import constant_alpha
-    scene, draw = _terrain_draw(None if alpha_bytes == "mixed" else alpha_bytes, **state)
+    _, draw = _terrain_draw(None if alpha_bytes == "mixed" else alpha_bytes, **state)
     if alpha_bytes == "mixed":
         _, draw = _terrain_draw(np.arange(draw.vertex_count) % 2 * 0xFF, **state)
-    material = replace(scene.material, diffuse=(*scene.material.diffuse[:3], material_alpha))
-    assert constant_alpha(draw, draw.render_state, material) == expected
+    assert constant_alpha(draw, draw.render_state) == expected
 
 
 def test_a_constant_alpha_passes_rgb_only_and_draws_the_interpolated_frame(rend):
