@@ -264,7 +264,6 @@ class Step:
     blocks: tuple                                 # ((binding, block key, bytes), ...)
     stream: Optional[tuple] = None                # per-draw upload: (vbo, ibo) to refill from draw
     key: Optional[VariantKey] = None              # the variant vao.program compiles
-    draws: tuple = ()                             # a merged run (merge_steps): every draw it stands for
 
 
 @dataclasses.dataclass
@@ -277,57 +276,8 @@ class Plan:
     steps: list
 
 
-MAX_MERGED_VERTICES = d3d.MAX_INDEX16_VERTICES - 1   # merged indices stay below 0xFFFF, the fixed restart index
-
-
-def mergeable(a: Step, b: Step) -> bool:
-    """Whether `b` can be drawn by the same GL draw as `a`, pixel for pixel: static indexed triangle lists
-    of one vertex format, under the same program, raster state and uniform block bytes. Every vertex is
-    then shaded by the same code from the same values, and the triangles reach the rasterizer in the same
-    order, so the merged draw writes the same pixels (tested on every shipped scene)."""
-    da, db = a.draw, b.draw
-    return (a.stream is None and b.stream is None and a.mode == b.mode == moderngl.TRIANGLES
-            and _indices_in_range(da) and _indices_in_range(db) and da.vertices.dtype == db.vertices.dtype
-            and a.vao.program is b.vao.program and a.state == b.state
-            and tuple(d for _, _, d in a.blocks) == tuple(d for _, _, d in b.blocks))
-
-
-def _indices_in_range(draw: Draw) -> bool:
-    """Indexed, and every index names one of the draw's own vertices (rebased, one that does not would
-    name another draw's)."""
-    return draw.indices is not None and (not len(draw.indices) or int(draw.indices.max()) < draw.vertex_count)
-
-
-def merge_runs(steps: list) -> list:
-    """The plan's steps as runs [[Step, ...], ...]: consecutive mergeable steps together, as long as their
-    vertices together stay addressable by 16-bit indices (MAX_MERGED_VERTICES)."""
-    runs = []
-    for step in steps:
-        run = runs[-1] if runs else None
-        if (run is not None and mergeable(run[-1], step)
-                and sum(s.draw.vertex_count for s in run) + step.draw.vertex_count <= MAX_MERGED_VERTICES):
-            run.append(step)
-        else:
-            runs.append([step])
-    return runs
-
-
-def merged_geometry(draws) -> tuple:
-    """(vertex bytes, 16-bit index bytes) of `draws` as one indexed triangle list: their vertices one after
-    the other, each draw's indices rebased onto its first vertex there, in draw order."""
-    bases = np.cumsum([0] + [d.vertex_count for d in draws[:-1]])
-    vertices = b"".join(np.ascontiguousarray(d.vertices).tobytes() for d in draws)
-    indices = np.concatenate([d.indices.astype(np.int64) + base for d, base in zip(draws, bases)])
-    return vertices, indices.astype("<u2").tobytes()
-
-
 class Renderer:
-    """Draws scenes with one moderngl context; compiled variants are cached by their key.
-
-    merge_draws: consecutive static draws that mergeable() allows are drawn as one GL draw (merge_steps);
-    False draws each on its own (the tests compare the two)."""
-
-    merge_draws = True
+    """Draws scenes with one moderngl context; compiled variants are cached by their key."""
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
@@ -336,7 +286,6 @@ class Renderer:
         self._sources: dict = {}           # program GL name -> (vertex, fragment) source as compiled
         self._fbo = None
         self._static: dict = {}            # id(draw) -> (draw, (vbo, ibo)): static buffers
-        self._merged: dict = {}            # (id(draw), ...) -> (draws, (vbo, ibo)): merged static runs
         self._streams: list = []           # per-draw upload: one (vbo, ibo) per position in the frame
         self._vaos: dict = {}              # (program, vbo, ibo) GL names -> VertexArray
         self._blocks: dict = {}            # block key -> [uniform buffer, the bytes it holds]
@@ -454,29 +403,6 @@ class Renderer:
         self._static[id(draw)] = (draw, (vbo, ibo))   # keep draw alive so its id stays unique
         return vbo, ibo
 
-    def merge_steps(self, steps: list) -> list:
-        """`steps` with each run of merge_runs drawn as one Step over one vertex and index buffer (made
-        once per run of draws, freed when a plan no longer draws it): fewer draw calls, and llvmpipe
-        shades and bins one larger batch instead of several."""
-        out, used = [], set()
-        for run in merge_runs(steps):
-            if len(run) == 1:
-                out.append(run[0])
-                continue
-            draws = tuple(s.draw for s in run)
-            key = tuple(id(d) for d in draws)
-            entry = self._merged.get(key)
-            if entry is None:
-                vertices, indices = merged_geometry(draws)
-                entry = self._merged[key] = (draws, (self.ctx.buffer(vertices), self.ctx.buffer(indices)))
-            used.add(key)
-            first = run[0]
-            out.append(dataclasses.replace(first, vao=self._vertex_array(first.vao.program, first.draw, entry[1]),
-                                           count=sum(s.count for s in run), draws=draws))
-        for k in [k for k in self._merged if k not in used]:
-            self._release_buffers(self._merged.pop(k))
-        return out
-
     def _stream(self, i: int, draw: Draw):
         """Per-draw upload (DrawIndexedPrimitiveUP): the buffers of position i in the frame, refilled from
         the draw's user memory on every draw (stream())."""
@@ -510,10 +436,9 @@ class Renderer:
                     b.release()
 
     def release_static(self) -> None:
-        for entry in (*self._static.values(), *self._merged.values()):
+        for entry in self._static.values():
             self._release_buffers(entry)
         self._static.clear()
-        self._merged.clear()
         self._frame = (None, [])
         self._plan = None
 
@@ -562,7 +487,6 @@ class Renderer:
             drawn = {id(d) for d in frame}
             for k in [k for k in self._static if k not in drawn]:
                 self._release_buffers(self._static.pop(k))
-            steps = self.merge_steps(steps) if self.merge_draws else steps
         clear = (*d3d.d3dcolor_to_rgba([scene.target.clear])[0], scene.target.clear_z)
         return Plan(scene, draws, (upload, uber, fbo, size), clear, steps)
 

@@ -8,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from app.d3d import translation
 from app.gl.renderer import Renderer
 from app.resources import ROOT
 from app.scene import frame_draws, load_scene, parse_scene
@@ -170,89 +169,3 @@ def test_a_float_target_gets_the_saturated_colour(fresh):
     finally:
         for o in (fbo, tex, depth):
             o.release()
-
-
-# --- consecutive draws merged into one GL draw (Renderer.merge_steps) ---------------------------------
-
-def lit_terrain(cells=32, shade="gouraud", size=(96, 64)):
-    """The bench's terrain under its eight points, which reach every block: one variant, one set of blocks."""
-    from app.bench.configs import base_scene, lights_scene, lab_scene, POINTS8
-    scene = lights_scene(base_scene(*size), "points8", shade)
-    return scene if cells == 32 else replace(lab_scene(scene, cells, shade), lights=POINTS8)
-
-
-def render_both_ways(r, scene, draws=None):
-    """(merged, one draw at a time, the merged plan's steps), both through static buffers."""
-    draws = tuple(frame_draws(scene)) if draws is None else draws
-    try:
-        r.merge_draws = True
-        merged = r.render(scene, upload="static", draws=draws)
-        steps = r.plan(scene, upload="static", draws=draws).steps
-        r.merge_draws = False
-        r._plan = None
-        single = r.render(scene, upload="static", draws=draws)
-    finally:
-        r.merge_draws = True
-        r._plan = None
-    return merged, single, steps
-
-
-@pytest.mark.parametrize("path", [*sorted((ROOT / "assets" / "scenes").rglob("*.toml")), "terrain points8 gouraud",
-                                  "terrain points8 flat", "terrain points8 perpixel"], ids=str)
-def test_merged_draws_write_the_pixels_of_the_draws_one_by_one(fresh, path):
-    """Catches a merge that is not exact: indices rebased onto the wrong first vertex, draws reordered,
-    or draws merged whose programs, states or block bytes differ (every shipped scene, and the bench's
-    terrain under the eight points, where all four blocks merge)."""
-    if isinstance(path, str):
-        scene = lit_terrain(shade=path.split()[-1])
-    else:
-        scene = load_scene(path)
-        scene = scene.with_size(min(scene.target.width, 160), min(scene.target.height, 120))
-    merged, single, _ = render_both_ways(fresh, scene)
-    assert np.array_equal(merged, single)
-
-
-def test_the_terrain_under_lights_that_reach_every_block_is_one_draw(fresh):
-    """Catches the merge silently never happening (four draws where one would do): the four 33x33-vertex
-    blocks share program, state and blocks, so they are one draw of all their indices."""
-    scene = lit_terrain()
-    draws = tuple(frame_draws(scene))
-    merged, single, steps = render_both_ways(fresh, scene, draws)
-    assert len(steps) == 1 and steps[0].draws == draws
-    assert steps[0].count == 4 * 32 * 32 * 6
-    assert np.array_equal(merged, single)
-
-
-def test_draws_past_16_bit_indices_are_not_merged(fresh):
-    """Catches a merge that overflows 16-bit indices: four 128x128-cell blocks hold 4 x 129² = 66564
-    vertices, more than 0xFFFF, so only the first three merge (49923 vertices) and the fourth is drawn on
-    its own; wrapped indices would draw triangles across the terrain."""
-    scene = lit_terrain(cells=128)
-    merged, single, steps = render_both_ways(fresh, scene)
-    assert [len(s.draws) or 1 for s in steps] == [3, 1]
-    assert np.array_equal(merged, single)
-
-
-def test_draws_with_other_block_bytes_are_not_merged(fresh):
-    """Catches a merge that compares programs and states but not the uniform blocks: the second block
-    moved by another World must stay a draw of its own (only the last two, alike, merge)."""
-    scene = lit_terrain()
-    draws = list(frame_draws(scene))
-    draws[1] = replace(draws[1], world=draws[1].world @ translation(0.0, 40.0, 0.0))
-    merged, single, steps = render_both_ways(fresh, scene, tuple(draws))
-    assert [len(s.draws) or 1 for s in steps] == [1, 1, 2]
-    assert np.array_equal(merged, single)
-
-
-def test_merged_buffers_are_freed_with_their_draws(fresh):
-    """Catches merged vertex and index buffers that outlive the draws they were made from (a leak per
-    rebuilt terrain in the lab's dynamic-blocks exercise)."""
-    r = fresh
-    scene = lit_terrain()
-    r.render(scene, upload="static", draws=tuple(frame_draws(scene)))
-    assert len(r._merged) == 1
-    other = lit_terrain(shade="flat")
-    r.render(other, upload="static", draws=tuple(frame_draws(other)))
-    assert len(r._merged) == 1 and next(iter(r._merged.values()))[0][0].render_state.shademode == "flat"
-    r.release_static()
-    assert r._merged == {}
