@@ -4,8 +4,10 @@ Each mutation replaces one snippet of code with a plausible mistake. The runner 
 temporary folder (the checkout itself is never touched), applies one mutation there, runs
 `pytest -x -q` on the chosen tests and records whether the suite failed (killed) or passed (survived).
 A mutation finds its file by searching app/ and shaders/ for the snippet, which must occur exactly
-once, so the same list works on checkouts with different package layouts; where a later version writes
-the same line differently, an alternative snippet stands for the same mistake there.
+once, so the same list works on checkouts with different package layouts. The first snippet is the
+code as this checkout writes it (tests/test_mutation_snippets.py fails when one matches nothing or more
+than once, so a refactor that rewrites a line must update its mutation); alternatives stand for the
+same mistake in older checkouts, for --table comparisons.
 
 Every mutation here changes what some output shows on llvmpipe. Left out because they cannot: NaN-making
 GLSL changes that llvmpipe's max() and comparisons swallow (normalize(0) unguarded, L = 0/0 for a light
@@ -48,8 +50,9 @@ class Mutation:
 M = Mutation
 MUTATIONS = [
     # --- GL lighting (shaders/d3d9_lighting.glsl) ---------------------------------------------------
-    M("glsl-ambient-unattenuated", "u_light_ambient[i].rgb * scale", "u_light_ambient[i].rgb",
-      "light ambient not scaled by Atten·Spot"),
+    M("glsl-ambient-unattenuated", "finite3(l.ambient.rgb * scale)", "finite3(l.ambient.rgb)",
+      "light ambient not scaled by Atten·Spot",
+      alt=(("u_light_ambient[i].rgb * scale", "u_light_ambient[i].rgb"),)),
     M("glsl-diffuse-abs-ndotl", "max(NdotL, 0.0) * scale", "abs(NdotL) * scale", "back faces lit (|N·L|)"),
     M("glsl-specular-without-ndotl-gate", "if (!STATE_SPECULAR || !(NdotL > 0.0)) return;",
       "if (!STATE_SPECULAR) return;", "specular where N·L <= 0"),
@@ -61,32 +64,39 @@ MUTATIONS = [
       "specular where N·H <= 0 (Power 0 gives 1 there)"),
     M("glsl-reflect-sign", "vec3 R = 2.0 * NdotL * N - L;", "vec3 R = 2.0 * NdotL * N + L;",
       "the lecture's reflection vector wrong"),
-    M("glsl-range-cut-ge", "if (d > u_light_range[i]) return 0.0;", "if (d >= u_light_range[i]) return 0.0;",
-      "a vertex exactly at Range cut off"),
-    M("glsl-range-no-cut", "if (d > u_light_range[i]) return 0.0;", "if (d > 1e30) return 0.0;",
-      "Range ignored"),
+    M("glsl-range-cut-ge", "if (d > l.position.w) return 0.0;", "if (d >= l.position.w) return 0.0;",
+      "a vertex exactly at Range cut off",
+      alt=(("if (d > u_light_range[i]) return 0.0;", "if (d >= u_light_range[i]) return 0.0;"),)),
+    M("glsl-range-no-cut", "if (d > l.position.w) return 0.0;", "if (d > 1e30) return 0.0;",
+      "Range ignored", alt=(("if (d > u_light_range[i]) return 0.0;", "if (d > 1e30) return 0.0;"),)),
     M("glsl-attenuation-a2-linear", "return finite_rcp(a.x + a.y * d + a.z * d * d);",
       "return finite_rcp(a.x + a.y * d + a.z * d);", "attenuation2 times d, not d²"),
-    M("glsl-spot-rho-sign", "float rho = dot(-L, u_light_direction[i]);",
-      "float rho = dot(L, u_light_direction[i]);", "spot cone measured from the wrong end"),
-    M("glsl-spot-falloff-ignored", "else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), cone.z);",
-      "else spot = (rho - cone.y) / (cone.x - cone.y);", "Falloff exponent dropped"),
+    M("glsl-spot-rho-sign", "float rho = dot(-L, l.direction.xyz);", "float rho = dot(L, l.direction.xyz);",
+      "spot cone measured from the wrong end",
+      alt=(("float rho = dot(-L, u_light_direction[i]);", "float rho = dot(L, u_light_direction[i]);"),)),
+    M("glsl-spot-falloff-ignored", "else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), falloff);",
+      "else spot = (rho - cone.y) / (cone.x - cone.y);", "Falloff exponent dropped",
+      alt=(("else spot = finite_pow((rho - cone.y) / (cone.x - cone.y), cone.z);",
+            "else spot = (rho - cone.y) / (cone.x - cone.y);"),)),
     M("glsl-spot-umbra-ge", "if (rho > cone.x) spot = 1.0;", "if (rho >= cone.x - 1e-4) spot = 1.0;",
       "inner cone a little too wide"),
-    M("glsl-global-ambient-times-cd", "Ce.rgb + Ca.rgb * u_global_ambient.rgb", "Ce.rgb + Cd.rgb * u_global_ambient.rgb",
-      "Ga multiplied by Cd instead of Ca"),
+    M("glsl-global-ambient-times-cd", ".rgb + Ca.rgb * GLOBAL_AMBIENT.rgb;", ".rgb + Cd.rgb * GLOBAL_AMBIENT.rgb;",
+      "Ga multiplied by Cd instead of Ca (a colour source for Ca or Ce)",
+      alt=(("Ce.rgb + Ca.rgb * u_global_ambient.rgb", "Ce.rgb + Cd.rgb * u_global_ambient.rgb"),)),
     M("glsl-alpha-from-ca", "color0 = clamp(vec4(rgb, Cd.a), 0.0, 1.0);",
       "color0 = clamp(vec4(rgb, Ca.a), 0.0, 1.0);", "colour0 alpha from the ambient source"),
     M("glsl-specular-off-drops-vertex-specular", ": vspecular;\n}", ": vec4(0.0);\n}",
       "SPECULARENABLE FALSE: colour1 0 instead of the vertex specular"),
-    M("glsl-ambient-source-ignored", "vec4 Ca = material_color(src.z, u_mat_ambient, vdiffuse, vspecular);",
-      "vec4 Ca = u_mat_ambient;", "AMBIENTMATERIALSOURCE ignored"),
+    M("glsl-ambient-source-ignored", "vec4 Ca = material_color(src.z, MAT_AMBIENT, vdiffuse, vspecular);",
+      "vec4 Ca = MAT_AMBIENT;", "AMBIENTMATERIALSOURCE ignored",
+      alt=(("vec4 Ca = material_color(src.z, u_mat_ambient, vdiffuse, vspecular);", "vec4 Ca = u_mat_ambient;"),)),
     M("glsl-color2-source-reads-color1", "(source == SOURCE_COLOR2 ? color2 : material)",
       "(source == SOURCE_COLOR2 ? color1 : material)", "COLOR2 source reads the diffuse"),
-    M("glsl-ambient-sum-unclamped", "s.ambient = finite3(s.ambient);", "s.ambient = s.ambient;",
-      "inf light sums give 0·inf = NaN",
-      alt=(("s.ambient = finite3(s.ambient + finite3(u_light_ambient[i].rgb * scale));",
-            "s.ambient = s.ambient + u_light_ambient[i].rgb * scale;"),)),
+    M("glsl-ambient-sum-unclamped", "s.ambient = finite3(s.ambient + finite3(l.ambient.rgb * scale));",
+      "s.ambient = s.ambient + l.ambient.rgb * scale;", "inf light sums give 0·inf = NaN",
+      alt=(("s.ambient = finite3(s.ambient);", "s.ambient = s.ambient;"),
+           ("s.ambient = finite3(s.ambient + finite3(u_light_ambient[i].rgb * scale));",
+            "s.ambient = s.ambient + u_light_ambient[i].rgb * scale;"))),
     # --- GL transform and raster (shaders/d3d9.vert, app/gl/renderer.py) ----------------------------
     M("vert-diffuse-no-swizzle", "vec4 vdiffuse = in_diffuse.bgra;", "vec4 vdiffuse = in_diffuse.rgba;",
       "D3DCOLOR bytes read as RGBA"),
@@ -99,21 +109,60 @@ MUTATIONS = [
       "gl_Position = vec4(clip.x,", "no half-pixel shift in x"),
     M("vert-half-pixel-y-sign", "-clip.y + clip.w * u_pixel_offset.y,", "-clip.y - clip.w * u_pixel_offset.y,",
       "half-pixel shift in y the wrong way"),
-    M("gl-provoking-last", "ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION\n",
-      "ctx.provoking_vertex = moderngl.LAST_VERTEX_CONVENTION\n", "FLAT takes GL's last vertex"),
-    M("gl-cull-mapping-swapped", 'ctx.cull_face = "back" if st.cullmode == "ccw" else "front"',
-      'ctx.cull_face = "front" if st.cullmode == "ccw" else "back"', "CULL_CCW culls the clockwise side"),
+    M("gl-provoking-last", 'moderngl.FIRST_VERTEX_CONVENTION if shade == "flat"',
+      'moderngl.LAST_VERTEX_CONVENTION if shade == "flat"', "FLAT takes GL's last vertex",
+      alt=(("ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION\n",
+            "ctx.provoking_vertex = moderngl.LAST_VERTEX_CONVENTION\n"),)),
+    M("gl-cull-mapping-swapped", '("back" if st.cullmode == "ccw" else "front")',
+      '("front" if st.cullmode == "ccw" else "back")', "CULL_CCW culls the clockwise side",
+      alt=(('ctx.cull_face = "back" if st.cullmode == "ccw" else "front"',
+            'ctx.cull_face = "front" if st.cullmode == "ccw" else "back"'),)),
     M("gl-lessequal-as-less", '"lessequal": "<=",', '"lessequal": "<",', "LESSEQUAL mapped to GL_LESS"),
-    M("gl-attenuation-order", 'u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation1, L.attenuation2)',
-      'u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation2, L.attenuation1)',
-      "attenuation1 and 2 swapped in the uniforms"),
+    M("gl-attenuation-order", '+ 3] = (L.attenuation0, L.attenuation1, L.attenuation2)',
+      '+ 3] = (L.attenuation0, L.attenuation2, L.attenuation1)', "attenuation1 and 2 swapped in the Lights block",
+      alt=(('u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation1, L.attenuation2)',
+            'u["u_light_attenuation"][i] = (L.attenuation0, L.attenuation2, L.attenuation1)'),)),
+    M("gl-base-color-times-cd", "base = f32(m.emissive[:3]) + f32(m.ambient[:3]) * f32(ga[:3])",
+      "base = f32(m.emissive[:3]) + f32(m.diffuse[:3]) * f32(ga[:3])",
+      "the CPU's Ce + Ca·Ga fold multiplies Ga by Cd"),
+    # --- planning a draw's variant: light reach and culling, terms left out, flat varyings, bounds ------
+    M("plan-reach-to-box-centre", "nearest = np.clip(p, lo, hi)", "nearest = (lo + hi) / 2.0",
+      "Range measured to the draw's centre: a lamp that reaches a corner is left out"),
+    M("plan-spot-reach-inner-cone", "return math.cos(nearest_angle) >= light.cos_half_phi - REACH_MARGIN",
+      "return math.cos(nearest_angle) >= light.cos_half_theta - REACH_MARGIN",
+      "a spot culled by its inner cone: a draw in its penumbra loses it"),
+    M("plan-spot-reach-centre-only", "nearest_angle = max(angle - math.asin(min(1.0, radius / dist)), 0.0)",
+      "nearest_angle = angle", "the cone test looks only at the direction of the box's centre"),
+    M("plan-view-box-no-translation", "v = corners @ m[:3, :3] + m[3, :3]", "v = corners @ m[:3, :3]",
+      "World·View's translation left out of the draw's view-space box"),
+    M("plan-no-culling", "lights = lights_reaching(scene_lights, box)", "lights = list(scene_lights)",
+      "no light is ever left out of a variant (every lamp costs every draw)"),
+    M("plan-range-drop-nearest", "farthest = np.maximum(np.abs(lo - p), np.abs(hi - p))",
+      "farthest = np.minimum(np.abs(lo - p), np.abs(hi - p))",
+      "the Range cut left out though part of the draw lies beyond Range"),
+    M("plan-attenuation2-drop-copied", 'out += "2" if L.attenuation2 == 0.0 else ""',
+      'out += "2" if L.attenuation1 == 0.0 else ""', "Attenuation2 left out where Attenuation1 is zero"),
+    M("bounds-normal-matrix-ignored",
+      "nmax *= float(np.linalg.norm(d3d.normal_matrix(world_view), 2)) * (1.0 + REACH_MARGIN)",
+      "nmax *= 1.0 + REACH_MARGIN", "|N| bounded without the normal matrix's stretch"),
+    M("bounds-reflect-as-halfway", "base = max(1.0, nmax if st.specular_model == \"halfway\" else 2.0 * nmax * nmax + 1.0)",
+      "base = max(1.0, nmax)", "the reflect model's |E·R| bounded by |N|, not 2|N|² + 1"),
+    M("bounds-material-ignored", 'finals = sums * [colour("ambient"), colour("diffuse"), colour("specular")]',
+      "finals = sums", "the bound forgets the material colours the light sums are multiplied by"),
+    M("flat-falloff-dropped", 'read.update({("direction", c): None for c in "xyzw"})',
+      'read.update({("direction", c): None for c in "xyz"})',
+      "a per-pixel spot's Falloff (direction.w) not read: 0, so no falloff"),
+    M("flat-budget-overrun", "budget = 4 * (varying_vec4s - 1 - int(key.fvf.normal)",
+      "budget = 4 * (varying_vec4s - int(key.fvf.normal)",
+      "the varying budget forgets the stage's own position varying"),
     # --- D3D types shared by both renderers (app/d3d) -------------------------------------------------
-    M("d3d-normal-matrix-no-transpose", "return np.linalg.inv(m3).T", "return np.linalg.inv(m3)",
+    M("d3d-normal-matrix-no-transpose", "return np.linalg.inv(m).T[:3, :3]", "return np.linalg.inv(m)[:3, :3]",
       "inverse instead of inverse-transpose",
-      alt=(("return np.linalg.inv(m).T[:3, :3]", "return np.linalg.inv(m)[:3, :3]"),)),
-    M("d3d-singular-fallback-identity", "        return m3.copy()\n    return np.linalg.inv(m3).T",
-      "        return np.identity(3)\n    return np.linalg.inv(m3).T", "singular World·View: identity",
-      alt=(("        return m[:3, :3].copy()\n", "        return np.identity(3)\n"),)),
+      alt=(("return np.linalg.inv(m3).T", "return np.linalg.inv(m3)"),)),
+    M("d3d-singular-fallback-identity", "        return m[:3, :3].copy()\n", "        return np.identity(3)\n",
+      "singular World·View: identity",
+      alt=(("        return m3.copy()\n    return np.linalg.inv(m3).T",
+            "        return np.identity(3)\n    return np.linalg.inv(m3).T"),)),
     M("d3d-rgba-unswizzled", "return bgra[:, [2, 1, 0, 3]]", "return bgra[:, [0, 1, 2, 3]]",
       "the reference reads D3DCOLOR bytes as RGBA"),
     M("d3d-color2-fallback-missing", 'if src == "color2" and state.colorvertex and fvf.specular:',
@@ -138,9 +187,9 @@ MUTATIONS = [
     M("ref-localviewer-sign", "E = _normalize3(-P) if state.localviewer", "E = _normalize3(P) if state.localviewer",
       "eye vector points away from the eye"),
     M("ref-alpha-from-ca", "c0[3] = Cd[3]", "c0[3] = Ca[3]", "colour0 alpha from the ambient source"),
-    M("ref-specularenable-ignored", "c1 = _mul(Cs, S) if state.specularenable else vertex_spec",
-      "c1 = _mul(Cs, S)", "SPECULARENABLE FALSE still lights colour1",
-      alt=(("    if state.specularenable:     # colour1.a is Cs.a", "    if True:     # colour1.a is Cs.a"),)),
+    M("ref-specularenable-ignored", "    if state.specularenable:     # colour1.a is Cs.a",
+      "    if True:     # colour1.a is Cs.a", "SPECULARENABLE FALSE still lights colour1",
+      alt=(("c1 = _mul(Cs, S) if state.specularenable else vertex_spec", "c1 = _mul(Cs, S)"),)),
     M("ref-global-ambient-times-cd", "c0[:3] = Ce[:3] + Ca[:3] * Ga[:3]", "c0[:3] = Ce[:3] + Cd[:3] * Ga[:3]",
       "Ga multiplied by Cd instead of Ca"),
     M("ref-power-zero-ungated", "factor = lit.astype(np.float64)", "factor = np.ones(n)",
@@ -198,10 +247,13 @@ def source_files(root: Path):
                 yield p
 
 
-def locate(root: Path, m: Mutation) -> tuple:
-    """(path, (find, replace), total count) for the first of the mutation's snippets found exactly once;
-    else (None, None, count of the first snippet)."""
-    texts = {p: p.read_text(encoding="utf-8") for p in source_files(root)}
+def source_texts(root: Path) -> dict:
+    return {p: p.read_text(encoding="utf-8") for p in source_files(root)}
+
+
+def locate(texts: dict, m: Mutation) -> tuple:
+    """(path, (find, replace), total count) for the first of the mutation's snippets found exactly once
+    in `texts` (source_texts); else (None, None, count of the first snippet)."""
     first_total = None
     for find, replace in m.pairs():
         hits = [(p, t.count(find)) for p, t in texts.items() if find in t]
@@ -275,7 +327,8 @@ def main(argv=None) -> int:
         print(f"unknown mutations: {sorted(set(args.only.split(',')) - known)}", file=sys.stderr)
         return 2
 
-    located = {m.name: locate(root, m) for m in chosen}
+    texts = source_texts(root)
+    located = {m.name: locate(texts, m) for m in chosen}
     bad = [(m.name, located[m.name][2]) for m in chosen if located[m.name][0] is None]
     if args.where:
         for m in chosen:
