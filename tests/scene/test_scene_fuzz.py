@@ -12,6 +12,7 @@ import math
 import string
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -238,23 +239,41 @@ def check_drawable(scene: Scene) -> None:
     assert _f32_finite(block)
 
 
+def _one_line_naming_the_file(e: SceneError) -> None:
+    text = str(e)
+    assert text.startswith(f"{SCENE_PATH}: ") and "\n" not in text, text
+
+
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(spoiled(scene_tables))
 def test_loader_gives_scene_or_scene_error(data):
     try:
         scene = parse_scene(data, SCENE_PATH)
     except SceneError as e:
-        text = str(e)
-        assert text.startswith(f"{SCENE_PATH}: ") and "\n" not in text, text
+        _one_line_naming_the_file(e)
         return
     check_drawable(scene)
 
 
 @settings(max_examples=100, deadline=None)
-@given(anything)
-def test_loader_survives_any_value(data):
-    """Not even a table: still a SceneError."""
-    try:
+@given(st.one_of(scalars, st.lists(anything, max_size=4)))
+def test_a_value_that_is_not_a_table_is_a_scene_error(data):
+    """Not even a table (a number, a string, a date, a list, a list of tables): a SceneError, never a Scene
+    and never another exception. Catches a loader that takes a list of tables for a scene, or one that
+    calls .get on whatever it was given."""
+    with pytest.raises(SceneError) as e:
         parse_scene(data, SCENE_PATH)
-    except SceneError:
-        pass
+    _one_line_naming_the_file(e.value)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.dictionaries(st.text(max_size=6), anything, max_size=3))
+def test_a_table_of_anything_is_a_drawable_scene_or_a_scene_error(data):
+    """Any keys with any values: a Scene that is safe to draw (the empty table is one), or a one-line
+    SceneError. Catches an exception other than SceneError for an unknown key or a value of any type."""
+    try:
+        scene = parse_scene(data, SCENE_PATH)
+    except SceneError as e:
+        _one_line_naming_the_file(e)
+        return
+    check_drawable(scene)
