@@ -236,6 +236,7 @@ MUTATIONS = [
 ]
 
 SEARCHED = ("app", "shaders")
+SNIPPET_TEST = "tests/test_mutation_snippets.py"
 IGNORED = shutil.ignore_patterns(".git", ".venv", "__pycache__", "*.pyc", ".pytest_cache", "test-results",
                                  "out", ".gl")
 
@@ -268,10 +269,28 @@ def copy_checkout(src: Path, dst: Path) -> None:
     shutil.copytree(src, dst, ignore=IGNORED, symlinks=True)
 
 
+def suite_order(root: Path, source: Path) -> list:
+    """The whole of tests/, as pytest paths, with the tests nearest the mutated file first: tests/<its
+    package> (tests/gl for shaders/), then tests/backends, then the rest. Same tests, same verdict; a
+    killed mutation (pytest -x) just stops sooner."""
+    rel = source.relative_to(root).parts
+    near = "gl" if rel[0] == "shaders" else rel[1] if len(rel) > 2 else ""
+    tests = root / "tests"
+    first = [tests / near] if near else []
+    first += [] if tests / "backends" in first else [tests / "backends"]
+    rest = [p for p in sorted(tests.iterdir())
+            if p not in first and (p.is_dir() and p.name not in ("tools", "__pycache__")
+                                   or p.name.startswith("test_") and p.suffix == ".py")
+            and str(p.relative_to(root)) != SNIPPET_TEST]
+    return [str(p.relative_to(root)) for p in first if p.is_dir()] + [str(p.relative_to(root)) for p in rest]
+
+
 def run_pytest(root: Path, tests: list, timeout: float) -> tuple:
     """(outcome, seconds, first failure line) of `pytest -x -q` in `root`."""
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    # The snippet test fails on every mutated copy (its snippet is gone): it checks this file, not app/.
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+           f"--ignore={SNIPPET_TEST}", *tests]
     t0 = time.monotonic()
     try:
         p = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=timeout, env=env)
@@ -309,7 +328,8 @@ def main(argv=None) -> int:
     ap.add_argument("checkout", type=Path, nargs="?", help="a checkout of the project (its root folder)")
     ap.add_argument("--table", nargs=2, type=Path, metavar=("BEFORE", "AFTER"),
                     help="compare two --json results instead of running")
-    ap.add_argument("--tests", nargs="+", default=["tests"], help="pytest selection (default: tests)")
+    ap.add_argument("--tests", nargs="+", default=["tests"],
+                    help="pytest selection (default: tests, all of it, the mutated file's tests first)")
     ap.add_argument("--only", default="", help="comma-separated mutation names")
     ap.add_argument("--json", type=Path, help="write the results here (updated after each mutation)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per pytest run")
@@ -367,7 +387,8 @@ def main(argv=None) -> int:
             text = path.read_text(encoding="utf-8")
             path.unlink()                      # a new file: never write through to the original
             path.write_text(text.replace(find, replace, 1), encoding="utf-8")
-            outcome, dt, first = run_pytest(work, args.tests, args.timeout)
+            tests = suite_order(work, path) if args.tests == ["tests"] else args.tests
+            outcome, dt, first = run_pytest(work, tests, args.timeout)
             shutil.rmtree(work)
             results["mutations"][m.name] = {"outcome": outcome, "seconds": round(dt, 1), "first_failure": first,
                                             "file": str(located[m.name][0].relative_to(root)), "bug": m.bug}
