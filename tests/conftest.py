@@ -33,6 +33,65 @@ def renderer(gl_context):
     r.release()
 
 
+@pytest.fixture
+def fresh(gl_context):
+    """A renderer of its own on the session's context: empty program, buffer and plan caches, for
+    counting compiles, writes and vertex arrays."""
+    from app.gl.renderer import Renderer
+    r = Renderer(gl_context)
+    yield r
+    r.release()
+
+
+# A small lit frame (96x64): a lit, smooth strip (its normals normalised: no warning) under a point light
+# with specular, and an unlit flat triangle in front. For commands that need any good scene file.
+LIT_SCENE = """
+[target]
+width = 96
+height = 64
+clear = 0xFF203040
+[render_state]
+ambient = 0x00101010
+specularenable = true
+normalizenormals = true
+cullmode = "none"
+[material]
+diffuse = [1.0, 1.0, 1.0, 1.0]
+ambient = [1.0, 1.0, 1.0, 1.0]
+specular = [0.5, 0.5, 0.5, 1.0]
+power = 8.0
+[[light]]
+type = "point"
+diffuse = [1.0, 0.8, 0.6, 1.0]
+specular = [1.0, 1.0, 1.0, 1.0]
+position = [0.3, 0.4, -1.0]
+range = 10.0
+attenuation0 = 0.5
+attenuation1 = 0.2
+[[draw]]
+primitive = "trianglestrip"
+fvf = "xyz|normal|diffuse"
+positions = [[-0.9, -0.8, 0.5], [-0.7, 0.9, 0.3], [0.8, -0.9, 0.7], [0.9, 0.8, 0.4]]
+normals = [[0.0, 0.0, -1.0], [0.3, 0.0, -1.0], [0.0, 0.3, -1.0], [-0.2, -0.2, -1.0]]
+diffuse = [0xFFFF8040, 0xFF40FF80, 0xFF8040FF, 0xFFFFFFFF]
+[[draw]]
+fvf = "xyz|diffuse"
+positions = [[-0.5, -0.5, 0.2], [0.0, 0.6, 0.6], [0.6, -0.4, 0.9]]
+diffuse = [0xFFFF0000, 0xFF00FF00, 0xFF0000FF]
+[draw.render_state]
+lighting = false
+shademode = "flat"
+"""
+
+
+@pytest.fixture
+def lit_scene(tmp_path):
+    """LIT_SCENE as tmp_path/lit.toml: a good scene file of the test's own (it may be overwritten)."""
+    path = tmp_path / "lit.toml"
+    path.write_text(LIT_SCENE)
+    return path
+
+
 class Backend:
     """One implementation of D3D9's pipeline: the GL renderer's specialised or uber variant, or the
     NumPy reference. The same cases run on each (tests/backends)."""

@@ -16,50 +16,6 @@ from app.scene import load_scene
 
 KEYS = {"pixels", "coverage_mismatch", "max_diff", "over_1lsb", "gl_ms", "reference_ms"}
 
-LIT_SCENE = """
-[target]
-width = 96
-height = 64
-clear = 0xFF203040
-[render_state]
-ambient = 0x00101010
-specularenable = true
-cullmode = "none"
-[material]
-diffuse = [1.0, 1.0, 1.0, 1.0]
-ambient = [1.0, 1.0, 1.0, 1.0]
-specular = [0.5, 0.5, 0.5, 1.0]
-power = 8.0
-[[light]]
-type = "point"
-diffuse = [1.0, 0.8, 0.6, 1.0]
-specular = [1.0, 1.0, 1.0, 1.0]
-position = [0.3, 0.4, -1.0]
-range = 10.0
-attenuation0 = 0.5
-attenuation1 = 0.2
-[[draw]]
-primitive = "trianglestrip"
-fvf = "xyz|normal|diffuse"
-positions = [[-0.9, -0.8, 0.5], [-0.7, 0.9, 0.3], [0.8, -0.9, 0.7], [0.9, 0.8, 0.4]]
-normals = [[0.0, 0.0, -1.0], [0.3, 0.0, -1.0], [0.0, 0.3, -1.0], [-0.2, -0.2, -1.0]]
-diffuse = [0xFFFF8040, 0xFF40FF80, 0xFF8040FF, 0xFFFFFFFF]
-[[draw]]
-fvf = "xyz|diffuse"
-positions = [[-0.5, -0.5, 0.2], [0.0, 0.6, 0.6], [0.6, -0.4, 0.9]]
-diffuse = [0xFFFF0000, 0xFF00FF00, 0xFF0000FF]
-[draw.render_state]
-lighting = false
-shademode = "flat"
-"""
-
-
-@pytest.fixture
-def lit_scene(tmp_path):
-    path = tmp_path / "lit.toml"
-    path.write_text(LIT_SCENE)
-    return path
-
 
 def test_check_text_says_ok(cli, lit_scene):
     code, out, err = cli("check", lit_scene, "--backend", "egl")

@@ -43,13 +43,6 @@ def app_process(*args, timeout=120, **kw):
                           text=True, timeout=timeout, **kw)
 
 
-@pytest.fixture
-def scene(tmp_path):
-    p = tmp_path / "scene.toml"
-    p.write_text(POINT.read_text())
-    return p
-
-
 def png_header_only(path: Path, width: int, height: int, bit_depth: int = 8, color_type: int = 0) -> None:
     """A tiny PNG that claims width x height (the data is one short row): what a decompression bomb looks
     like before it is decoded."""
@@ -83,22 +76,22 @@ def heightmap_scene(tmp_path, image_name="h.png") -> Path:
 
 @pytest.mark.parametrize("command", ["render", "reference"])
 @pytest.mark.parametrize("how", ["same path", "dot-dot", "symlink", "hard link"])
-def test_output_that_is_the_scene_is_refused(tmp_path, scene, capsys, command, how):
-    before = scene.read_bytes()
+def test_output_that_is_the_scene_is_refused(tmp_path, lit_scene, capsys, command, how):
+    before = lit_scene.read_bytes()
     if how == "same path":
-        out = scene
+        out = lit_scene
     elif how == "dot-dot":
         (tmp_path / "sub").mkdir()
-        out = tmp_path / "sub" / ".." / scene.name
+        out = tmp_path / "sub" / ".." / lit_scene.name
     elif how == "symlink":
         out = tmp_path / "link.png"
-        out.symlink_to(scene)
+        out.symlink_to(lit_scene)
     else:
         out = tmp_path / "hard.png"
-        os.link(scene, out)
-    rc, _, err = run(command, scene, "-o", out, capsys=capsys)
+        os.link(lit_scene, out)
+    rc, _, err = run(command, lit_scene, "-o", out, capsys=capsys)
     assert rc == 2 and "is the input" in one_error_line(err)
-    assert scene.read_bytes() == before
+    assert lit_scene.read_bytes() == before
 
 
 def test_output_that_is_the_height_map_is_refused(tmp_path, capsys):
@@ -133,21 +126,21 @@ def test_shots_whose_output_is_a_scene_or_its_height_map_is_refused(tmp_path, ca
 
 
 @pytest.mark.parametrize("node", ["/dev/null", "fifo"])
-def test_output_that_is_not_a_regular_file_is_refused(tmp_path, scene, capsys, node):
+def test_output_that_is_not_a_regular_file_is_refused(tmp_path, lit_scene, capsys, node):
     if node == "fifo":
         node = tmp_path / "out.png"
         os.mkfifo(node)
-    rc, _, err = run("render", scene, "-o", node, capsys=capsys)
+    rc, _, err = run("render", lit_scene, "-o", node, capsys=capsys)
     assert rc == 2 and "not a regular file" in one_error_line(err)
     assert not Path(node).is_file()            # still the device / FIFO
 
 
-def test_symlinked_output_writes_through_the_link(tmp_path, scene, capsys):
+def test_symlinked_output_writes_through_the_link(tmp_path, lit_scene, capsys):
     real = tmp_path / "real.png"
     real.write_bytes(b"old")
     link = tmp_path / "link.png"
     link.symlink_to(real)
-    rc, _, _ = run("render", scene, "-o", link, "-q", capsys=capsys)
+    rc, _, _ = run("render", lit_scene, "-o", link, "-q", capsys=capsys)
     assert rc == 0 and link.is_symlink() and Image.open(real).format == "PNG"
 
 
@@ -274,18 +267,18 @@ def test_reference_that_cannot_fit_in_memory_is_refused_before_it_starts(tmp_pat
     assert not (tmp_path / "r.png").exists()
 
 
-def test_out_of_memory_anywhere_is_one_line(scene, tmp_path, capsys, monkeypatch):
+def test_out_of_memory_anywhere_is_one_line(lit_scene, tmp_path, capsys, monkeypatch):
     import app.reference as reference
 
     def no_memory(*a, **k):
         raise MemoryError()
     monkeypatch.setattr(reference, "render", no_memory)
-    rc, _, err = run("reference", scene, "-o", tmp_path / "r.png", capsys=capsys)
+    rc, _, err = run("reference", lit_scene, "-o", tmp_path / "r.png", capsys=capsys)
     assert rc == 2 and "out of memory" in one_error_line(err) and not (tmp_path / "r.png").exists()
 
 
 @pytest.mark.parametrize("command", ["render", "check"])
-def test_gl_failure_is_exit_3_with_one_line(scene, tmp_path, capsys, monkeypatch, command):
+def test_gl_failure_is_exit_3_with_one_line(lit_scene, tmp_path, capsys, monkeypatch, command):
     import moderngl
 
     from app.gl.renderer import Renderer
@@ -294,7 +287,7 @@ def test_gl_failure_is_exit_3_with_one_line(scene, tmp_path, capsys, monkeypatch
         raise moderngl.Error("the framebuffer is not complete (GL_FRAMEBUFFER_INCOMPLETE_ATTACHMENT)")
     monkeypatch.setattr(Renderer, "render", incomplete)
     monkeypatch.setattr(Renderer, "render_with_coverage", incomplete)
-    args = [command, scene] + (["-o", tmp_path / "x.png"] if command == "render" else [])
+    args = [command, lit_scene] + (["-o", tmp_path / "x.png"] if command == "render" else [])
     rc, _, err = run(*args, "--backend", "egl", capsys=capsys)
     assert rc == 3 and one_error_line(err) == ("error: OpenGL: the framebuffer is not complete "
                                                "(GL_FRAMEBUFFER_INCOMPLETE_ATTACHMENT)")
@@ -373,9 +366,9 @@ def test_16_bit_mid_grey_against_white_differs_at_16_bits(tmp_path, capsys):
     assert heat.dtype == np.uint8 and np.all(heat[..., :2] == 255) and np.all(heat[..., 2] > 0)
 
 
-def test_lab_screenshot_that_is_the_scene_is_refused(scene, capsys):
-    before = scene.read_bytes()
-    link = scene.with_name("shot.png")
-    link.symlink_to(scene)
-    rc, _, err = run("lab", scene, "--frames", "1", "--screenshot", link, capsys=capsys)
-    assert rc == 2 and "is the input" in one_error_line(err) and scene.read_bytes() == before
+def test_lab_screenshot_that_is_the_scene_is_refused(lit_scene, capsys):
+    before = lit_scene.read_bytes()
+    link = lit_scene.with_name("shot.png")
+    link.symlink_to(lit_scene)
+    rc, _, err = run("lab", lit_scene, "--frames", "1", "--screenshot", link, capsys=capsys)
+    assert rc == 2 and "is the input" in one_error_line(err) and lit_scene.read_bytes() == before

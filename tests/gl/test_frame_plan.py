@@ -15,13 +15,6 @@ from app.scene import frame_draws, load_scene, parse_scene
 TERRAIN = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"
 
 
-@pytest.fixture
-def fresh(gl_context):
-    r = Renderer(gl_context)
-    yield r
-    r.release()
-
-
 def small_terrain():
     return load_scene(TERRAIN).with_size(64, 48)
 

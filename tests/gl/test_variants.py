@@ -27,14 +27,6 @@ def rend(gl_context):
     r.release()
 
 
-@pytest.fixture
-def fresh(gl_context):
-    """A renderer with an empty program cache, for counting compiles."""
-    r = Renderer(gl_context)
-    yield r
-    r.release()
-
-
 # --- specialised == uber -------------------------------------------------------------------------------
 
 def test_there_are_shipped_scenes():

@@ -457,33 +457,20 @@ def test_an_empty_light_table_is_d3d9s_default_light():
 
 # --- files the loader cannot read ------------------------------------------------------------------
 
-def test_malformed_toml(tmp_path):
-    f = tmp_path / "bad.toml"
-    f.write_text("[target]\nwidth = = 3\n")
+@pytest.mark.parametrize("name, content, fragments", [
+    ("bad.toml", b"[target]\nwidth = = 3\n", ("malformed TOML", "line 2")),
+    ("nope.toml", None, ("file not found",)),                         # None: no such file
+    ("", None, ("directory",)),                                       # "": the folder itself
+    ("latin1.toml", b"# caf\xe9\n[target]\nwidth = 8\n", ("UTF-8",)),
+], ids=["malformed", "missing", "directory", "not-utf8"])
+def test_a_file_the_loader_cannot_read(tmp_path, name, content, fragments):
+    f = tmp_path / name
+    if content is not None:
+        f.write_bytes(content)
     with pytest.raises(SceneError) as exc:
         load_scene(f)
-    check_error(exc.value, "", None, "malformed TOML")
-    assert "line 2" in str(exc.value)
-
-
-def test_missing_file(tmp_path):
-    with pytest.raises(SceneError) as exc:
-        load_scene(tmp_path / "nope.toml")
-    check_error(exc.value, "", None, "file not found")
-
-
-def test_directory_as_scene(tmp_path):
-    with pytest.raises(SceneError) as exc:
-        load_scene(tmp_path)
-    check_error(exc.value, "", None, "directory")
-
-
-def test_not_utf8(tmp_path):
-    f = tmp_path / "latin1.toml"
-    f.write_bytes(b"# caf\xe9\n[target]\nwidth = 8\n")
-    with pytest.raises(SceneError) as exc:
-        load_scene(f)
-    check_error(exc.value, "", None, "UTF-8")
+    check_error(exc.value, "", None, fragments[0])
+    assert all(frag in str(exc.value) for frag in fragments[1:])
 
 
 @pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0,
@@ -570,49 +557,55 @@ def test_cli_unreadable_inputs(tmp_path, capsys):
         assert_one_line_error(rc, err, out, str(path), fragment)
 
 
-@pytest.fixture
-def good_scene(tmp_path):
-    f = tmp_path / "good.toml"
-    f.write_text(toml_text(BASE))
-    return f
-
-
-def test_cli_render_output_folder_missing(tmp_path, capsys, good_scene):
+def test_cli_render_output_folder_missing(tmp_path, capsys, lit_scene):
     out = tmp_path / "no" / "such" / "dir" / "x.png"
-    rc = main(["render", str(good_scene), "-o", str(out)])
+    rc = main(["render", str(lit_scene), "-o", str(out)])
     err = capsys.readouterr().err
     assert_one_line_error(rc, err, out, "does not exist")
 
 
-def test_cli_render_output_folder_is_a_file(tmp_path, capsys, good_scene):
+def _one_line_exit_2(rc, err, *fragments):
+    assert rc == 2, err
+    assert len(err.splitlines()) == 1 and err.startswith("error: ") and "Traceback" not in err, err
+    assert all(f in err for f in fragments), err
+
+
+@pytest.mark.parametrize("command, out, fragment", [
+    ("render", "file/x.png", "file is not a folder"),
+    ("shots", "file", "file: cannot create output folder"),
+    ("shots", "file/sub", "sub: cannot create output folder"),
+])
+def test_cli_output_folder_that_is_a_file(tmp_path, capsys, lit_scene, command, out, fragment):
+    """render's folder, or shots' output folder (or one above it), is a file: one line naming it, exit 2,
+    the file left as it was."""
     (tmp_path / "file").write_text("x")
-    out = tmp_path / "file" / "x.png"
-    rc = main(["render", str(good_scene), "-o", str(out)])
-    err = capsys.readouterr().err
-    assert rc == 2 and len(err.splitlines()) == 1 and "not a folder" in err, err
-    assert "Traceback" not in err
+    rc = main([command, str(lit_scene), "-o", str(tmp_path / out)])
+    _one_line_exit_2(rc, capsys.readouterr().err, f"{tmp_path / out}: ", fragment)
+    assert (tmp_path / "file").read_text() == "x"
 
 
 @pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0,
                     reason="running as root: a chmod 555 folder is still writable for root")
-def test_cli_render_output_folder_not_writable(tmp_path, capsys, good_scene):
+@pytest.mark.parametrize("command, out", [("render", "x.png"), ("shots", "")])
+def test_cli_output_folder_not_writable(tmp_path, capsys, lit_scene, command, out):
+    """Nothing written into the read-only folder, not even a temporary file."""
     d = tmp_path / "ro"
     d.mkdir()
     d.chmod(0o555)
     try:
-        rc = main(["render", str(good_scene), "-o", str(d / "x.png")])
-        err = capsys.readouterr().err
-        assert_one_line_error(rc, err, d / "x.png", "not writable")
+        rc = main([command, str(lit_scene), "-o", str(d / out)])
+        _one_line_exit_2(rc, capsys.readouterr().err, "not writable")
+        assert list(d.iterdir()) == []
     finally:
         d.chmod(0o755)
 
 
-def test_cli_render_output_not_writable_even_for_root(tmp_path, capsys, good_scene):
+def test_cli_render_output_not_writable_even_for_root(tmp_path, capsys, lit_scene):
     """/proc refuses new files for every user (root included): the write fails after rendering."""
     if not Path("/proc/self").is_dir():
         pytest.skip("no /proc")
     out = Path("/proc/d3d9-lighting-test.png")
-    rc = main(["render", str(good_scene), "-o", str(out), "-q"])
+    rc = main(["render", str(lit_scene), "-o", str(out), "-q"])
     err = capsys.readouterr().err
     if rc == 3:
         pytest.skip(f"no GL context: {err.strip()}")
@@ -621,40 +614,14 @@ def test_cli_render_output_not_writable_even_for_root(tmp_path, capsys, good_sce
     assert not out.exists()
 
 
-def test_cli_shots_output_folder_cannot_be_created(tmp_path, capsys, good_scene):
-    (tmp_path / "file").write_text("x")
-    for out in (tmp_path / "file", tmp_path / "file" / "sub"):
-        rc = main(["shots", str(good_scene), "-o", str(out)])
-        err = capsys.readouterr().err
-        assert rc == 2, err
-        assert len(err.splitlines()) == 1 and err.startswith("error: ") and "Traceback" not in err, err
-        assert str(out) in err
-    assert (tmp_path / "file").read_text() == "x"
-
-
-@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0,
-                    reason="running as root: a chmod 555 folder is still writable for root")
-def test_cli_shots_output_folder_not_writable(tmp_path, capsys, good_scene):
-    d = tmp_path / "ro"
-    d.mkdir()
-    d.chmod(0o555)
-    try:
-        rc = main(["shots", str(good_scene), "-o", str(d)])
-        err = capsys.readouterr().err
-        assert rc == 2 and len(err.splitlines()) == 1 and "not writable" in err, err
-        assert list(d.iterdir()) == []
-    finally:
-        d.chmod(0o755)
-
-
-def test_cli_shots_creates_a_missing_output_folder(tmp_path, capsys, good_scene):
+def test_cli_shots_creates_a_missing_output_folder(tmp_path, capsys, lit_scene):
     out = tmp_path / "new" / "shots"
-    rc = main(["shots", str(good_scene), "-o", str(out), "-q"])
+    rc = main(["shots", str(lit_scene), "-o", str(out), "-q"])
     cap = capsys.readouterr()
     if rc == 3:
         pytest.skip(f"no GL context: {cap.err.strip()}")
     assert rc == 0, cap.err
-    assert (out / "good.png").is_file()
+    assert (out / "lit.png").is_file()
 
 
 def test_cli_shots_one_bad_scene_among_good_ones(tmp_path, capsys):
@@ -679,9 +646,9 @@ def test_cli_shots_one_bad_scene_among_good_ones(tmp_path, capsys):
     assert tuple(read_png(out / "c.png")[0, 0]) == (0x20, 0x30, 0x40, 0xFF)
 
 
-def test_cli_good_scene_renders(tmp_path, capsys, good_scene):
+def test_cli_lit_scene_renders(tmp_path, capsys, lit_scene):
     out = tmp_path / "ok.png"
-    rc = main(["render", str(good_scene), "-o", str(out), "-q"])
+    rc = main(["render", str(lit_scene), "-o", str(out), "-q"])
     cap = capsys.readouterr()
     if rc == 3:
         pytest.skip(f"no GL context: {cap.err.strip()}")

@@ -286,7 +286,7 @@ def suite_order(root: Path, source: Path) -> list:
 
 
 def run_pytest(root: Path, tests: list, timeout: float) -> tuple:
-    """(outcome, seconds, first failure line) of `pytest -x -q` in `root`."""
+    """(outcome, seconds, first failure line, output) of `pytest -x -q` in `root`."""
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
     # The snippet test fails on every mutated copy (its snippet is gone): it checks this file, not app/.
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
@@ -295,15 +295,16 @@ def run_pytest(root: Path, tests: list, timeout: float) -> tuple:
     try:
         p = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
-        return "killed", time.monotonic() - t0, f"timeout after {timeout:.0f} s"
+        return "killed", time.monotonic() - t0, f"timeout after {timeout:.0f} s", ""
     dt = time.monotonic() - t0
     lines = (p.stdout + p.stderr).splitlines()
     first = next((l for l in lines if l.startswith(("FAILED ", "ERROR "))), "")
+    out = p.stdout + p.stderr
     if p.returncode == 0:
-        return "survived", dt, ""
+        return "survived", dt, "", out
     if p.returncode in (1, 2, 3):      # failures, interrupted (collection error), internal error
-        return "killed", dt, first or (lines[-1] if lines else f"exit {p.returncode}")
-    return f"invalid (pytest exit {p.returncode})", dt, lines[-1] if lines else ""
+        return "killed", dt, first or (lines[-1] if lines else f"exit {p.returncode}"), out
+    return f"invalid (pytest exit {p.returncode})", dt, lines[-1] if lines else "", out
 
 
 def table(before: Path, after: Path) -> int:
@@ -371,12 +372,13 @@ def main(argv=None) -> int:
         if not args.no_baseline:
             base = Path(tmp) / "baseline"
             copy_checkout(root, base)
-            outcome, dt, first = run_pytest(base, args.tests, args.timeout)
+            outcome, dt, first, output = run_pytest(base, args.tests, args.timeout)
             results["baseline"] = {"outcome": outcome, "seconds": round(dt, 1), "first_failure": first}
             save()
             print(f"{'(baseline)':42s} {'passes' if outcome == 'survived' else 'FAILS'} {dt:6.1f} s {first}",
                   flush=True)
             if outcome != "survived":
+                print(output[-3000:], file=sys.stderr)
                 return 2
             shutil.rmtree(base)
         for m in chosen:
@@ -388,7 +390,7 @@ def main(argv=None) -> int:
             path.unlink()                      # a new file: never write through to the original
             path.write_text(text.replace(find, replace, 1), encoding="utf-8")
             tests = suite_order(work, path) if args.tests == ["tests"] else args.tests
-            outcome, dt, first = run_pytest(work, tests, args.timeout)
+            outcome, dt, first, _ = run_pytest(work, tests, args.timeout)
             shutil.rmtree(work)
             results["mutations"][m.name] = {"outcome": outcome, "seconds": round(dt, 1), "first_failure": first,
                                             "file": str(located[m.name][0].relative_to(root)), "bug": m.bug}
