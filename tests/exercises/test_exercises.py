@@ -8,6 +8,7 @@ the surface); the scene files go through [[block]] and app/scene/blocks.py. Two 
 """
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -121,33 +122,11 @@ def test_command_line_bad_output_is_one_line_and_exit_2(tmp_path):
 
 # --- the window: the lab's keys and camera drive the exercise's device calls -------------------------
 
-KEYS = r"""
-import atexit, json, runpy, sys
-import glfw
-
-steps = json.loads(sys.argv[1])   # {"frame": ["KEY_M", ...]}: pressed after that frame (the first has no keys yet)
-real_set_key, real_swap, hooks, shown = glfw.set_key_callback, glfw.swap_buffers, {}, [0]
-
-def set_key_callback(window, callback):
-    hooks["key"] = callback
-    return real_set_key(window, callback)
-
-def swap_buffers(window):
-    real_swap(window)
-    shown[0] += 1
-    for key in steps.get(str(shown[0]), []):
-        for action in (glfw.PRESS, glfw.RELEASE):
-            hooks["key"](window, getattr(glfw, key), 0, action, 0)
-
-glfw.set_key_callback, glfw.swap_buffers = set_key_callback, swap_buffers
-atexit.register(lambda: print(f"{shown[0]} frames shown"))
-sys.argv = sys.argv[2:]
-runpy.run_module(sys.argv[0], run_name="__main__")
-"""
+KEYS = ROOT / "tests" / "tools" / "glfw_keys.py"      # presses keys after given frames
 
 
 def _window(xvfb, tmp_path, steps, *args):
-    return subprocess.run([sys.executable, "-c", KEYS, __import__("json").dumps(steps), "app.exercises.terrain",
+    return subprocess.run([sys.executable, KEYS, json.dumps(steps), "--count-frames", "app.exercises.terrain",
                            "--window", "--width", "160", "--height", "120", *args],
                           env=xvfb, cwd=tmp_path, capture_output=True, text=True, timeout=180)
 
@@ -170,7 +149,7 @@ def test_window_frame_equals_the_headless_frame(xvfb, tmp_path):
 def test_window_keys_become_device_calls(xvfb, tmp_path):
     """M (shade mode: gouraud -> perpixel) becomes SetRenderState(D3DRS_SHADEMODE, D3DSHADE_PERPIXEL_EXT):
     the last frame is the headless --shade perpixel frame; Esc ends the loop before --frames."""
-    r = _window(xvfb, tmp_path, {"2": ["KEY_M"], "4": ["KEY_ESCAPE"]}, "--frames", "50", "-o", "shot.png")
+    r = _window(xvfb, tmp_path, {"2": [["key", "KEY_M"]], "4": [["key", "KEY_ESCAPE"]]}, "--frames", "50", "-o", "shot.png")
     assert r.returncode == 0, r.stderr
     assert "shademode = perpixel" in r.stdout and r.stdout.splitlines()[-1] == "4 frames shown"
     expected = _headless(tmp_path, "ref.png", "--shade", "perpixel")

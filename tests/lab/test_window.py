@@ -2,8 +2,9 @@
 glfw's codes become the key table's names, and what the user asks for prints even with -q.
 
 The window tests start their own Xvfb (the xvfb fixture, tests/conftest.py) and run `python -m app lab`
-as a subprocess; they are skipped, with the reason printed, where Xvfb is not installed. Key presses reach the real window's callback from
-KEY_SCRIPT, which wraps glfw.swap_buffers; no X input tool is needed.
+as a subprocess; they are skipped, with the reason printed, where Xvfb is not installed. Key presses reach
+the real window's callback from tests/tools/glfw_keys.py, which wraps glfw.swap_buffers; no X input tool
+is needed.
 """
 from __future__ import annotations
 
@@ -151,39 +152,11 @@ def test_every_key_in_the_table_can_be_typed():
 
 # --- the command: what prints, what is written, what is refused ------------------------------------
 
-KEY_SCRIPT = r"""
-import json, os, sys
-import glfw
-from app.cli.parser import main
-
-steps = json.loads(sys.argv[1])      # {"frame": [[op, arg], ...]}, done right after that frame is shown
-real_set_key, real_swap, hooks, shown = glfw.set_key_callback, glfw.swap_buffers, {}, [0]
-
-def set_key_callback(window, callback):
-    hooks["key"] = callback
-    return real_set_key(window, callback)
-
-def swap_buffers(window):
-    real_swap(window)
-    shown[0] += 1
-    for op, arg in steps.get(str(shown[0]), []):
-        if op == "key":             # "KEY_P" or "shift+KEY_M": a press and a release, as glfw sends them
-            mods = glfw.MOD_SHIFT if arg.startswith("shift+") else 0
-            code = getattr(glfw, arg.rpartition("+")[2])
-            for action in (glfw.PRESS, glfw.RELEASE):
-                hooks["key"](window, code, 0, action, mods)
-        elif op == "rename":
-            os.rename(*arg)
-        elif op == "mkdir":
-            os.mkdir(arg)
-
-glfw.set_key_callback, glfw.swap_buffers = set_key_callback, swap_buffers
-sys.exit(main(["lab"] + sys.argv[2:]))
-"""
+KEYS = ROOT / "tests" / "tools" / "glfw_keys.py"      # presses keys after given frames
 
 
 def _lab_with_keys(env, cwd, steps: dict, *args):
-    return subprocess.run([sys.executable, "-c", KEY_SCRIPT, json.dumps(steps), str(TERRAIN), "--width", "160",
+    return subprocess.run([sys.executable, KEYS, json.dumps(steps), "app", "lab", str(TERRAIN), "--width", "160",
                            "--height", "120", *map(str, args)], env=env, cwd=cwd, capture_output=True, text=True,
                           timeout=120)
 
