@@ -348,34 +348,42 @@ def test_density_lines_join_each_shade_in_cell_order(figure, report):
         "uber shader (32 cells)", "per-draw upload (up)", "NumPy reference (32 cells)"] + legacy
 
 
-def test_legacy_points_have_their_own_marker_colour_and_lines(figure, report):
-    """The legacy group is drawn as itself: X markers in one colour whatever the shade, a dotted line
-    per shade through its densities in cell order, each point labelled at its point. Catches legacy
-    points drawn in a GLSL shade's style (indistinguishable on the plot) or joined out of order."""
+def test_legacy_points_can_be_told_from_the_glsl_ones(figure, report):
+    """The legacy group is drawn as itself: its points at their values, in one colour whatever the shade,
+    with a marker shape and a colour no GLSL point has, and a line per shade through its densities in
+    cell order that looks unlike the GLSL density lines. Catches legacy points drawn in a GLSL group's
+    style (indistinguishable on the plot), misplaced, or joined out of order."""
     rows = legacy_rows(report)
-    from app.bench.report import LEGACY_COLOR
     from matplotlib.colors import to_hex
     (ax,) = figure.axes
-    for r in rows:
-        (marker,) = [ln for ln in ax.get_lines() if ln.get_gid() == r["name"]]
-        assert marker.get_marker() == "X" and to_hex(marker.get_color()) == LEGACY_COLOR, r["name"]
+    points = {ln.get_gid(): ln for ln in ax.get_lines() if ln.get_gid() in plotted_names(report)}
+    legacy = [points[r["name"]] for r in rows]
+    for r, ln in zip(rows, legacy):
+        assert (ln.get_xdata()[0], ln.get_ydata()[0]) == pytest.approx((r["ms"], r["mean_err"])), r["name"]
+    glsl = [ln for name, ln in points.items() if name in PLOTTED]
+    (colour,) = {to_hex(ln.get_color()) for ln in legacy}
+    assert colour not in {to_hex(ln.get_color()) for ln in glsl}
+    assert {ln.get_marker() for ln in legacy}.isdisjoint({ln.get_marker() for ln in glsl})
     lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    density = {ln.get_linestyle() for label, ln in lines.items() if label.endswith("cells per block")
+               and not label.startswith("legacy")}
     for shade in ("flat", "gouraud"):
         line = lines[f"legacy {shade}: 8-64 cells per block"]
-        assert line.get_linestyle() == ":" and to_hex(line.get_color()) == LEGACY_COLOR
+        assert to_hex(line.get_color()) == colour and line.get_linestyle() not in density, shade
         pts = [_row(report, f"legacy {shade} {cells}") for cells in (8, 16, 32, 64)]
         assert list(line.get_xdata()) == pytest.approx([r["ms"] for r in pts]), shade
         assert list(line.get_ydata()) == pytest.approx([r["mean_err"] for r in pts]), shade
-    glsl = {to_hex(ln.get_color()) for ln in ax.get_lines() if ln.get_gid() in PLOTTED}
-    assert LEGACY_COLOR not in glsl
 
 
-def test_floor_is_a_dashed_vertical_line_at_floor_ms(figure, report):
+def test_floor_is_a_labelled_vertical_line_at_floor_ms(figure, report):
+    """One line from the bottom of the axes to the top at floor_ms, unlike the data lines, with its
+    label. Catches a floor drawn at another time, as a data point, or mistakable for a density line."""
     (ax,) = figure.axes
     floor = [ln for ln in ax.get_lines() if ln.get_gid() == "floor"]
     assert len(floor) == 1
     (line,) = floor
-    assert line.get_linestyle() == "--"
+    data = {ln.get_linestyle() for ln in ax.get_lines() if ln.get_label().endswith("cells per block")}
+    assert line.get_linestyle() not in data | {"None", "none"}
     assert list(line.get_xdata()) == pytest.approx([report["floor_ms"]] * 2)
     assert list(line.get_ydata()) == [0, 1]            # axes fraction: bottom to top
     assert f"floor {report['floor_ms']:.2f} ms" in {t.get_text() for t in ax.texts}
