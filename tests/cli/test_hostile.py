@@ -7,6 +7,7 @@ memory limits, a FIFO, file names that are not UTF-8).
 from __future__ import annotations
 
 import os
+import signal
 import struct
 import subprocess
 import sys
@@ -162,6 +163,12 @@ def test_a_signal_during_a_write_leaves_no_temporary(tmp_path):
     assert temporaries(tmp_path) == [] and not (tmp_path / "x.png").exists()
 
 
+def ctrl_c_as_a_terminal_sends_it():
+    """For a child that must get SIGINT: a shell's background job (`cmd &`, nohup) starts with SIGINT
+    ignored, and Python then leaves it ignored, so a suite run that way would see no Ctrl+C at all."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 # Runs `shots` in a child whose PNG encoder signals its own process half-way through the third write:
 # the signal arrives exactly while a temporary file exists.
 SIGNAL_MID_WRITE = """
@@ -188,7 +195,7 @@ def test_signal_during_shots_ends_with_one_line_and_no_temporary(tmp_path, sig, 
     scenes = sorted((SCENE_DIR / "lights").glob("*.toml"))
     p = subprocess.run([sys.executable, "-c", SIGNAL_MID_WRITE.replace("{sig}", sig), "shots", *scenes, "-o",
                         out, "-q", "--width", "32", "--height", "24"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=120)
+                       timeout=120, preexec_fn=ctrl_c_as_a_terminal_sends_it)
     assert p.returncode == code, p.stderr
     assert p.stderr.strip() == f"error: {words} ({'SIGTERM' if sig == 'SIGTERM' else 'Ctrl+C'})"
     assert temporaries(out) == []
@@ -207,7 +214,7 @@ def test_signal_during_start_up_is_one_line(sig, code):
             "builtins.__import__ = imp\n"
             "runpy.run_module('app', run_name='__main__')\n")
     p = subprocess.run([sys.executable, "-c", hook, "explain", POINT], cwd=ROOT, capture_output=True, text=True,
-                       timeout=60)
+                       timeout=60, preexec_fn=ctrl_c_as_a_terminal_sends_it)
     assert p.returncode == code and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and p.stdout == ""
 
