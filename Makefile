@@ -10,13 +10,17 @@ SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6 xv
 # Not every Mesa release still ships OSMesa (Mesa 25.1 removed it): that one may be missing.
 OPTIONAL_PACKAGES := libosmesa6
 
-.PHONY: shots test bench sysdeps venv clean
+.PHONY: shots test test-fast bench sysdeps venv clean
 
 shots: sysdeps venv
 	$(PY) -m app shots -o out
 
 test: sysdeps venv
 	$(PY) -m pytest -q
+
+# Under a minute: what is not marked slow, display or network (pyproject.toml lists the markers).
+test-fast: sysdeps venv
+	$(PY) -m pytest -q -m "not slow and not display and not network"
 
 bench: sysdeps venv
 	$(PY) -m app bench -o out/bench

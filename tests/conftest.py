@@ -16,6 +16,19 @@ def pytest_addoption(parser):
                      help="rewrite assets/golden/*.png from the current renderer instead of comparing")
 
 
+# Markers that follow from a fixture, so a new test using it is marked without being told: the private
+# X display, the pip install of the project, the bench's one full run (tens of seconds).
+FIXTURE_MARKERS = {"xvfb": ("display",), "installed": ("network", "slow"), "bench_run": ("slow",)}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        for fixture, names in FIXTURE_MARKERS.items():
+            if fixture in getattr(item, "fixturenames", ()):
+                for name in names:
+                    item.add_marker(name)
+
+
 @pytest.fixture(scope="session")
 def gl_context():
     """One headless llvmpipe context for the whole run: creating one costs far more than a frame."""

@@ -131,6 +131,7 @@ def test_submit_rows_split_the_unchanged_frame(report):
     assert rows["renderer"]["ms"] < rows["frame"]["ms"]
 
 
+@pytest.mark.slow
 def test_only_runs_the_named_groups(gl_context):
     """--only lights: the floor and the lights group, nothing else (no truth for the density frames, no
     legacy context). Catches a filter that is ignored or that drops the floor every ratio needs."""
@@ -222,6 +223,7 @@ def test_legacy_loses_range_and_cone_on_the_lab_terrain(report):
     assert rows["gouraud", 64]["mean_err"] > 2 * glsl64["mean_err"]
 
 
+@pytest.mark.slow
 def test_a_missing_compat_context_leaves_the_legacy_group_out_with_a_note(gl_context, monkeypatch):
     """Where no compatibility-profile context can be made, every other group is still measured and the
     report and the log say why the legacy group is missing. Catches a bench that fails (or drops the

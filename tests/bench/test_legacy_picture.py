@@ -37,6 +37,7 @@ def test_difference_counts_only_the_pixels_both_frames_drew():
     assert d["over_1lsb"] == pytest.approx(5 * 15 / drawn)
 
 
+@pytest.mark.slow
 def test_the_three_panels_are_the_frames_and_their_heat_map_one_to_one():
     """Catches a resampled or shifted panel (imshow scaled to a figure of another size), the panels in
     another order, and a heat map of other images."""

@@ -189,6 +189,7 @@ sys.exit(cli.main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, code, words", [("SIGTERM", 143, "terminated"), ("SIGINT", 130, "interrupted")])
 def test_signal_during_shots_ends_with_one_line_and_no_temporary(tmp_path, sig, code, words):
     out = tmp_path / "out"
@@ -202,6 +203,7 @@ def test_signal_during_shots_ends_with_one_line_and_no_temporary(tmp_path, sig, 
     assert len(list(out.rglob("*.png"))) == 2          # the two scenes before the signal are complete
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, code", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_signal_during_start_up_is_one_line(sig, code):
     # The signal arrives while NumPy is being imported, long before the parser exists.
@@ -262,6 +264,7 @@ def test_colour_height_maps_are_refused(tmp_path, capsys, mode):
     assert rc == 2 and "[heightfield] image" in line and "must be grayscale" in line
 
 
+@pytest.mark.slow
 def test_reference_that_cannot_fit_in_memory_is_refused_before_it_starts(tmp_path):
     import resource
 

@@ -91,6 +91,7 @@ def test_tolerance_file_is_checked(tmp_path):
     assert default == Tolerance(1, 2) and scenes == {"a/b": Tolerance(1, 30)}   # inherits max_diff
 
 
+@pytest.mark.slow
 def test_goldens_hold_without_avx(tmp_path):
     """The largest variation measured: llvmpipe without AVX/FMA (an older CI CPU) rounds differently.
 

@@ -86,6 +86,7 @@ def test_terrain_of_four_blocks_renders_as_one_64x64_block(shade):
     np.testing.assert_array_equal(four, single)
 
 
+@pytest.mark.slow
 def test_exercise_frame_round_trips_through_save_scene(renderer, tmp_path):
     with Device(320, 240, device="software", title="terrain") as device:
         terrain.setup(device, SHADES["flat"])
@@ -100,6 +101,7 @@ def _env(**extra):
     return {**env, **extra}
 
 
+@pytest.mark.slow
 def test_command_line_writes_what_render_writes(tmp_path):
     run = lambda *args: subprocess.run([sys.executable, "-m", *args], cwd=tmp_path, env=_env(), capture_output=True,
                                        text=True, timeout=180)

@@ -302,6 +302,7 @@ def replay(ctx, manifest: dict, files: dict, draws: list) -> np.ndarray:
     return img
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED + ["fills"])
 def test_a_porter_redraws_render_from_variants_json_alone(renderer, fresh, tmp_path, name):
     """Catches any drift between what the export says and what render draws: a decoded value or member

@@ -416,6 +416,7 @@ def run_app(*args, **kw):
                           text=True, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_render_path_legacy_writes_the_legacy_frame(legacy, tmp_path):
     from app.files import read_png
     scene_path = ROOT / "assets/scenes/lights/point.toml"
@@ -425,6 +426,7 @@ def test_render_path_legacy_writes_the_legacy_frame(legacy, tmp_path):
     assert np.array_equal(read_png(out), legacy.render(load_scene(scene_path)))
 
 
+@pytest.mark.slow
 def test_check_path_legacy_measures_the_port(legacy):
     import json
     ok = run_app("check", ROOT / "assets/scenes/lights/directional.toml", "--path", "legacy", "--json")
@@ -433,6 +435,7 @@ def test_check_path_legacy_measures_the_port(legacy):
     assert bad.returncode == 1 and json.loads(bad.stdout)["max_diff"] > 20
 
 
+@pytest.mark.slow
 def test_path_legacy_refusals_are_one_line(tmp_path):
     scene = ROOT / "assets/scenes/lights/point.toml"
     out = tmp_path / "p.png"

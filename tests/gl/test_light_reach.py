@@ -297,6 +297,7 @@ print(r.ctx.info["GL_RENDERER"])
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("width", ["128", "256"])
 def test_eight_per_pixel_lights_render_at_every_vector_width(width):
     """At 128-bit vectors Mesa 22's draw code wrote past its vertex buffer when a per-pixel variant

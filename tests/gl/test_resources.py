@@ -101,6 +101,7 @@ def _make_current(renderer):
         renderer.make_current()
 
 
+@pytest.mark.slow
 def test_1000_frames_do_not_grow_memory_or_gl_objects(own_renderer):
     r = own_renderer
     scenes = frame_mix()
@@ -136,6 +137,7 @@ def test_1000_frames_do_not_grow_memory_or_gl_objects(own_renderer):
     assert after_objects["VertexArray"] <= positions * after_objects["Program"], after_objects
 
 
+@pytest.mark.slow
 def test_static_upload_of_a_block_scene_does_not_grow(own_renderer):
     r = own_renderer
     scene = tiny(SCENES / "lab" / "blocks_flat.toml")
@@ -169,6 +171,7 @@ def test_static_upload_with_kept_draws_reuses_buffers(own_renderer):
     assert r._static == {}
 
 
+@pytest.mark.slow
 def test_50_contexts_created_and_released(gl_context):
     from app.gl.contexts import create_context
     from app.gl.renderer import Renderer

@@ -273,6 +273,7 @@ def test_process_table_truncates_with_a_count(capsys):
     assert len(out) == 1 + 4 * (2 + 20 + 1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", shipped_scenes(), ids=lambda p: p.relative_to(p.parents[1]).as_posix())
 def test_process_agrees_with_the_reference_on_every_shipped_scene(renderer, path):
     """GL's transform-feedback vertices against the reference's: D3DCOLORs within 1 per channel, screen

@@ -244,6 +244,7 @@ def _one_line_naming_the_file(e: SceneError) -> None:
     assert text.startswith(f"{SCENE_PATH}: ") and "\n" not in text, text
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(spoiled(scene_tables))
 def test_loader_gives_scene_or_scene_error(data):
