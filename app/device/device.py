@@ -19,7 +19,8 @@ import numpy as np
 
 from .. import d3d
 from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
-from ..gl.contexts import ContextError, GlfwError, create_context, create_window, gl_proc_address, make_current
+from ..gl.contexts import (ContextError, GlfwError, create_context, create_window, destroy_window, gl_proc_address,
+                           make_current)
 from ..gl.renderer import Renderer
 from ..scene import Draw, Scene, SceneError, Target
 from ..scene.reader import Reader
@@ -35,9 +36,6 @@ LIGHT_KEYS = {f.name: f.name.lower() for f in fields(D3DLIGHT9)}
 MATERIAL_KEYS = {f.name: f.name.lower() for f in fields(D3DMATERIAL9)}
 MAX_DWORD = 0xFFFFFFFF
 GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601
-
-_windows_open = 0                  # glfw is terminated when the last window closes
-
 
 @dataclass(frozen=True, eq=False)
 class FrameState:
@@ -157,15 +155,10 @@ class Device:
                                           depth_attachment=self.ctx.depth_renderbuffer(size))
 
     def _open_window(self):
-        global _windows_open
-        import glfw
         try:
             window, ctx = create_window(self.width, self.height, self.title or "d3d9gl device")
         except GlfwError as e:
-            if _windows_open == 0:
-                glfw.terminate()
             raise ContextError(f"no window: {e}") from None
-        _windows_open += 1
         self._bind_framebuffer = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(
             gl_proc_address(ctx, "glBindFramebuffer"))
         self._blit_framebuffer = ctypes.CFUNCTYPE(None, *[ctypes.c_int] * 8, ctypes.c_uint, ctypes.c_uint)(
@@ -528,7 +521,6 @@ class Device:
     # --- lifetime ------------------------------------------------------------------------------------------
 
     def close(self) -> None:
-        global _windows_open
         if self._renderer is None:
             return
         self._renderer.release()
@@ -537,12 +529,8 @@ class Device:
             a.release()
         self._renderer = None
         if self.window is not None:
-            import glfw
-            glfw.destroy_window(self.window)
+            destroy_window(self.window)
             self.window = None
-            _windows_open -= 1
-            if _windows_open == 0:
-                glfw.terminate()
         else:
             self.ctx.release()
 

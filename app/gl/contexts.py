@@ -305,7 +305,12 @@ def make_current(ctx: moderngl.Context) -> None:
     Several contexts (EGL, OSMesa, a window) may live in one process and GL calls go to whichever is
     current. moderngl's `with ctx:` is not used: its exit leaves no context current, whatever was
     current before, and GL state set next (a provoking vertex) is then lost and glFinish times nothing.
+    A window's context (create_window) is one moderngl only found current, so glfw makes it current.
     """
+    window = ctx.extra.get("window") if isinstance(ctx.extra, dict) else None
+    if window is not None:
+        import glfw
+        glfw.make_context_current(window)
     ctx.__enter__()
 
 
@@ -335,31 +340,58 @@ def _unbind_egl() -> None:
         egl.eglMakeCurrent(display, None, None, None)
 
 
+# glfw is process-wide: initialised while any window of create_window is open, terminated after the last
+# one (destroy_window). Its one owner is here; the lab and the device only open and destroy windows.
+_windows_open = 0
+
+
 def create_window(width: int, height: int, title: str, visible: bool = True):
-    """A resizable glfw window with a GL 3.3 core context; returns (window, moderngl.Context)."""
+    """A resizable glfw window with a GL 3.3 core context; returns (window, moderngl.Context). Give it
+    back with destroy_window. On failure nothing is left open (and glfw is terminated if no other window
+    of ours needs it)."""
+    global _windows_open
     import glfw
     _unbind_egl()
 
     def on_error(code, description):
         raise GlfwError(f"glfw error {code:#x}: {description.decode(errors='replace') if isinstance(description, bytes) else description}")
 
-    glfw.ERROR_REPORTING = "raise"
-    glfw.set_error_callback(on_error)
-    if not glfw.init():
-        raise GlfwError("glfw.init() failed (no display? set DISPLAY or run under Xvfb)")
-    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
-    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
-    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
-    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
-    glfw.window_hint(glfw.RESIZABLE, True)
-    glfw.window_hint(glfw.VISIBLE, visible)
-    glfw.window_hint(glfw.DEPTH_BITS, 24)
-    window = glfw.create_window(int(width), int(height), title, None, None)
-    if not window:
-        glfw.terminate()
-        raise GlfwError("glfw.create_window failed")
-    glfw.make_context_current(window)
-    glfw.swap_interval(0)
-    ctx = moderngl.create_context(require=GL_REQUIRE)
-    ctx.extra = {"get_proc_address": lambda name: glfw.get_proc_address(name)}
+    try:
+        glfw.ERROR_REPORTING = "raise"
+        glfw.set_error_callback(on_error)
+        if not glfw.init():
+            raise GlfwError("glfw.init() failed (no display? set DISPLAY or run under Xvfb)")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.RESIZABLE, True)
+        glfw.window_hint(glfw.VISIBLE, visible)
+        glfw.window_hint(glfw.DEPTH_BITS, 24)
+        window = glfw.create_window(int(width), int(height), title, None, None)
+        if not window:
+            raise GlfwError("glfw.create_window failed")
+    except BaseException:
+        if _windows_open == 0:
+            glfw.terminate()
+        raise
+    _windows_open += 1
+    try:
+        glfw.make_context_current(window)
+        glfw.swap_interval(0)
+        ctx = moderngl.create_context(require=GL_REQUIRE)
+    except BaseException:
+        destroy_window(window)
+        raise
+    ctx.extra = {"get_proc_address": lambda name: glfw.get_proc_address(name), "window": window}
     return window, ctx
+
+
+def destroy_window(window) -> None:
+    """Destroy a window of create_window; glfw is terminated with the last one."""
+    global _windows_open
+    import glfw
+    glfw.destroy_window(window)
+    _windows_open -= 1
+    if _windows_open == 0:
+        glfw.terminate()

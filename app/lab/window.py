@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 
 from ..files import write_image
-from ..gl.contexts import ContextError, GlfwError, create_window
+from ..gl.contexts import ContextError, GlfwError, create_window, destroy_window
 from ..scene import Scene
 from .keys import key_help
 from .state import LabState
@@ -162,7 +162,6 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
     except GlfwError as e:
         raise ContextError(f"no window: {e}") from None
     except Exception as e:   # moderngl.create_context reports failures as plain Exceptions
-        glfw.terminate()
         first = (str(e).strip().splitlines() or [type(e).__name__])[0]
         raise ContextError(f"no GL 3.3 context in the window: {first}") from None
     view = None
@@ -210,6 +209,5 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
     finally:
         if view is not None:
             view.release()
-        glfw.destroy_window(window)
-        glfw.terminate()
+        destroy_window(window)
     return 0

@@ -119,6 +119,32 @@ def test_no_display_exits_3(tmp_path):
     assert r.stderr.startswith("error:") and "Traceback" not in r.stderr
 
 
+LAB_BESIDE_A_DEVICE = r"""
+import sys
+import numpy as np
+import app.device as d3d9
+from app.lab.window import run
+from app.scene import load_scene
+
+with d3d9.Device(32, 24, window=True) as device:
+    device.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0xFF336699, 1.0, 0)
+    first = device.Present()
+    run(load_scene(sys.argv[1]), sys.argv[1], 64, 48, frames=2, hidden=True, say=lambda *a: None,
+        news=lambda *a: None)
+    device.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0xFF996633, 1.0, 0)
+    second = device.Present()                     # the device's window still works after the lab's ended
+print(first[0, 0].tolist(), second[0, 0].tolist())
+"""
+
+
+def test_a_lab_window_ending_leaves_a_device_window_working(xvfb):
+    """glfw is process-wide: the lab's window closing must not terminate it under another window of the
+    same process. Catches a second owner of glfw's lifetime (the lab once called glfw.terminate() on
+    every exit, and the device's next Present failed)."""
+    r = subprocess.run([sys.executable, "-c", LAB_BESIDE_A_DEVICE, str(TERRAIN)], env=xvfb, cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split("\n")[-2] == "[51, 102, 153, 255] [153, 102, 51, 255]"
 
 
 # --- glfw's codes into the key table's names -------------------------------------------------------
