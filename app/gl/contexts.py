@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import os
 from typing import Optional
 
 import moderngl
@@ -178,8 +179,11 @@ class EGLCompatLoader:
 def create_compat_context(device: str = "auto") -> moderngl.Context:
     """A headless GL compatibility-profile context (glLight and friends work) on an EGL device.
 
-    Only the legacy path asks for one; every other path keeps create_context's core profile.
+    Only the legacy path asks for one; every other path keeps create_context's core profile. PyOpenGL,
+    which issues the legacy path's calls, is told to find them on EGL (PYOPENGL_PLATFORM, unless the
+    user chose otherwise; read when OpenGL is first imported, after this).
     """
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     loader = EGLCompatLoader(device)
     try:
         ctx = moderngl.create_context(require=GL_REQUIRE, context=loader)

@@ -9,13 +9,13 @@ lighting and in GL's fixed-function rules.
 
 PyOpenGL rather than ctypes: it is the binding pyrender and others use for exactly these calls, it
 converts NumPy arrays, and it checks glGetError after every call, raising GLError, so a state GL
-refuses can never pass unnoticed. Its calls go to the EGL context current on this thread, which is
-why PYOPENGL_PLATFORM defaults to "egl" here (before the first import of OpenGL).
+refuses can never pass unnoticed. Its calls go to the EGL context current on this thread: the context's
+maker (contexts.create_compat_context) sets PYOPENGL_PLATFORM, and OpenGL is first imported here, by a
+LegacyRenderer, once that context exists.
 """
 from __future__ import annotations
 
 import ctypes
-import os
 
 import moderngl
 import numpy as np
@@ -27,18 +27,25 @@ from .legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, proj
 from .renderer import (apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame,
                        release_framebuffer, render_with_coverage)
 
-os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-try:
-    from OpenGL import GL
-except ImportError as e:   # a missing PyOpenGL, or no libOpenGL/libGL for it to load
-    GL = None
-    _IMPORT_ERROR = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-else:
-    _IMPORT_ERROR = ""
-
+GL = None                  # PyOpenGL's GL module, imported by the first LegacyRenderer (import_gl)
 MAX_LIGHTS = d3d.MAX_ACTIVE_LIGHTS
 GL_BGRA = 0x80E1
 PRIMITIVES = {"trianglelist": 0x0004, "trianglestrip": 0x0005, "trianglefan": 0x0006}
+
+
+def import_gl():
+    """PyOpenGL's GL, imported on first use: PyOpenGL picks its platform at that import, from
+    PYOPENGL_PLATFORM, which the compatibility context's maker has set by then."""
+    global GL
+    if GL is None:
+        try:
+            from OpenGL import GL as gl
+        except ImportError as e:   # a missing PyOpenGL, or no libOpenGL/libGL for it to load
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ContextError("the legacy path needs PyOpenGL (pip install -r requirements.txt): "
+                               + first) from None
+        GL = gl
+    return GL
 
 
 def _offset(draw: Draw, field: str) -> ctypes.c_void_p:
@@ -50,9 +57,7 @@ class LegacyRenderer:
     """Draws scenes with GL's fixed-function pipeline on a compatibility-profile moderngl context."""
 
     def __init__(self, ctx: moderngl.Context):
-        if GL is None:
-            raise ContextError("the legacy path needs PyOpenGL (pip install -r requirements.txt): "
-                               + _IMPORT_ERROR)
+        import_gl()
         self.ctx = ctx
         self._fbo = None
         self.make_current()

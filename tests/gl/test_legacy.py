@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import subprocess
 import sys
 
@@ -148,6 +149,23 @@ def test_the_compat_context_is_its_own_and_leaves_the_core_one_alone(compat, leg
     make_current(gl_context)
     assert b"Core Profile" in GL.glGetString(GL.GL_VERSION)      # the default context is still core
     assert np.array_equal(renderer.render(scene), before)       # and draws as before
+
+
+IMPORT_ONLY = """
+import os, sys
+import app.gl.legacy_renderer, app.cli, app.bench.run
+print(os.environ.get("PYOPENGL_PLATFORM"), "OpenGL" in sys.modules)
+"""
+
+
+def test_importing_the_legacy_path_chooses_no_pyopengl_platform():
+    """PYOPENGL_PLATFORM is set where the compatibility context is made, not by an import: a program
+    that imports app and uses PyOpenGL elsewhere keeps its own platform. Catches the import-time
+    setdefault (and an import of OpenGL before any legacy context exists)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    p = subprocess.run([sys.executable, "-c", IMPORT_ONLY], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0 and p.stdout.split() == ["None", "False"], p.stdout + p.stderr
 
 
 # --- every shipped scene ----------------------------------------------------------------------------
