@@ -25,7 +25,7 @@ from ..resources import SCENE_DIR
 from ..scene import Block, Draw, Scene
 from .camera import (FAST, FLY_SPEED, GROUND_MARGIN, ORBIT_RADIANS_PER_PIXEL, CameraRig, far_plane,
                      ground_clearance, scene_corners)
-from .keys import ACTIONS, action, base_key
+from .keys import ACTIONS, Fly, action, base_key
 
 DEFAULT_SCENE = SCENE_DIR / "lab" / "terrain_gouraud.toml"
 SHADE_CYCLE = ("flat", "gouraud", "perpixel")
@@ -294,29 +294,26 @@ class LabState:
             return None
         self.held.add(key)
         act = action(name)
-        if how != "press" or act is None or act[0] == "fly":
+        if how != "press" or act is None or isinstance(act, Fly):
             return None
-        method, *args = act
-        return getattr(self, method)(*args)
+        return act(self)
 
     def on_drag(self, button: str, dx: float, dy: float) -> None:
         """The mouse moved (dx, dy) pixels with `button` ("left", "right") down."""
         act = ACTIONS.get(f"{button} drag")
         if act is not None and (dx or dy):
-            method, *args = act
-            getattr(self, method)(*args, dx, dy)
+            act(self, dx, dy)
 
     def on_scroll(self, steps: float) -> None:
         """The wheel turned `steps` notches (> 0: away from the user, zoom in)."""
         if steps:
-            method, *args = ACTIONS["wheel"]
-            getattr(self, method)(*args, steps)
+            ACTIONS["wheel"](self, steps)
 
     def update(self, dt: float) -> None:
         """Advance time: fly while "fly" keys are held (Shift held: FAST times faster)."""
         if not self.held or dt <= 0:
             return
-        flying = [ACTIONS[k][1:] for k in self.held if k in ACTIONS and ACTIONS[k][0] == "fly"]
+        flying = [ACTIONS[k].step for k in self.held if isinstance(ACTIONS.get(k), Fly)]
         if not flying:
             return
         f, r, u = np.sum(flying, axis=0, dtype=np.float64)

@@ -6,7 +6,6 @@ window; the few that draw use the session's headless context. The window itself 
 """
 from __future__ import annotations
 
-import inspect
 import math
 import sys
 import subprocess
@@ -401,18 +400,19 @@ def test_state_and_key_table_know_no_glfw():
     assert r.stdout.strip() == "False"
 
 
-def test_every_action_in_the_key_table_is_a_lab_state_call():
-    """Each action names a LabState method that takes its arguments plus what the event brings (a
-    drag's dx, dy, the wheel's steps); fly actions are (forward, right, up) unit steps."""
-    extra = {"left drag": (1.0, 2.0), "right drag": (1.0, 2.0), "wheel": (1.0,)}
-    for name, (method, *args) in ACTIONS.items():
-        fn = getattr(LabState, method, None)
-        assert callable(fn), (name, method)
-        inspect.signature(fn).bind(None, *args, *extra.get(name, ()))
-        if method == "fly":
-            assert sorted(map(abs, args)) == [0, 0, 1], name
-        if method == "request":
-            assert args[0] in REQUESTS, name
+def test_every_action_in_the_key_table_runs_on_a_lab_state():
+    """Each action runs on a LabState with what its event brings (a drag's dx, dy, the wheel's steps);
+    what it asks of the window is one of REQUESTS; fly actions are (forward, right, up) unit steps.
+    Catches an action that calls something LabState lacks or passes the wrong arguments."""
+    from app.lab.keys import Fly
+    extra = {"left drag": (10.0, 20.0), "right drag": (10.0, 20.0), "wheel": (1.0,)}
+    s = LabState(load_scene(BLOCKS))
+    for name, act in ACTIONS.items():
+        if isinstance(act, Fly):
+            assert sorted(map(abs, act.step)) == [0, 0, 1], name
+            continue
+        act(s, *extra.get(name, ()))
+        assert s.requests <= set(REQUESTS), name
     bound = [name for line in KEYS for name in line.actions]
     assert len(bound) == len(set(bound)), "a key is bound on two lines of the key list"
 
