@@ -115,12 +115,27 @@ def lights_scene(base: Scene, light_set: str, shade: str) -> Scene:
 
 
 @dataclass(frozen=True)
+class Key:
+    """What a timed result measures, by name: the work (`what`: "density", the specialised static-buffer
+    frame; "uber"; "up", per-draw upload; "legacy"; "lights"; "floor"; "submit"; and the CPU block work
+    "gen" and "upload"), with the shade, cells, light set and lights kind ("specialised", "uber", "peer";
+    for a floor, "lights": the lights group's size) it has."""
+    what: str
+    shade: str = ""
+    cells: int = 0
+    light_set: str = ""
+    kind: str = ""
+
+
+FLOOR, LIGHTS_FLOOR, SUBMIT = Key("floor"), Key("floor", kind="lights"), Key("submit")
+
+
+@dataclass(frozen=True)
 class FrameConfig:
     """One timed frame: the lab terrain at `cells` and `shade` with its pre-built draws, drawn through
     `upload` ("static" buffers or per-draw "up") with the specialised or the `uber` shader, or (`path`
     "legacy") by GL's fixed function, which uploads per draw only."""
-    key: str                      # "density/gouraud/32", "uber/gouraud/32", "up/gouraud/32", "legacy/gouraud/32",
-                                  # "lights/points8/specialised/gouraud", ".../uber/gouraud", ".../peer/gouraud"
+    key: Key
     name: str                     # the row's name in the table and the plot
     group: str                    # "density", "variants", "upload", "legacy" or "lights"
     cells: int
@@ -143,9 +158,14 @@ class FrameConfig:
         return how if self.path != "glsl" else {**how, "uber": self.uber}
 
 
-def density_key(shade: str, cells: int) -> str:
+def density_key(shade: str, cells: int) -> Key:
     """The key of the specialised static-buffer frame every uber and upload frame is compared with."""
-    return f"density/{shade}/{cells}"
+    return Key("density", shade, cells)
+
+
+def lights_key(light_set: str, kind: str, shade: str) -> Key:
+    """The lights group's frame of `light_set` drawn by `kind` ("specialised", "uber" or "peer")."""
+    return Key("lights", shade, LIGHTS_CELLS, light_set, kind)
 
 
 def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, settings: Settings = FULL) -> dict:
@@ -174,7 +194,7 @@ def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, s
         label = LIGHT_SETS[light_set][0]
         name = {"specialised": f"{shade} {label}", "uber": f"uber {shade} {label}", "peer": f"peer {label}"}[kind]
         how = {"uber": {"uber": True}, "peer": {"upload": "up", "path": "peer"}}.get(kind, {})
-        return FrameConfig(f"lights/{light_set}/{kind}/{shade}", name, "lights", LIGHTS_CELLS, shade, scene,
+        return FrameConfig(lights_key(light_set, kind, shade), name, "lights", LIGHTS_CELLS, shade, scene,
                            draws, light_set=light_set, **how)
 
     configs = []
@@ -185,13 +205,13 @@ def frame_configs(base: Scene, legacy: bool = True, lights_base: Scene = None, s
         configs.append(frame(density_key("gouraud", COMPARE_CELLS), f"gouraud {COMPARE_CELLS}", "density",
                              COMPARE_CELLS, "gouraud"))
     if settings.runs("variants"):
-        configs += [frame(f"uber/{shade}/{COMPARE_CELLS}", f"uber {shade} {COMPARE_CELLS}", "variants",
+        configs += [frame(Key("uber", shade, COMPARE_CELLS), f"uber {shade} {COMPARE_CELLS}", "variants",
                           COMPARE_CELLS, shade, uber=True) for shade in VARIANT_SHADES]
     if settings.runs("upload"):
-        configs += [frame(f"up/gouraud/{cells}", f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
+        configs += [frame(Key("up", "gouraud", cells), f"up gouraud {cells}", "upload", cells, "gouraud", upload="up")
                     for cells in UPLOAD_CELLS]
     if legacy and settings.runs("legacy"):
-        configs += [frame(f"legacy/{shade}/{cells}", f"legacy {shade} {cells}", "legacy", cells, shade,
+        configs += [frame(Key("legacy", shade, cells), f"legacy {shade} {cells}", "legacy", cells, shade,
                           upload="up", path="legacy") for shade in LEGACY_SHADES for cells in DENSITIES]
     if lights_base is not None and settings.runs("lights"):
         for light_set in LIGHT_SETS:

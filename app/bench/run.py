@@ -48,8 +48,9 @@ from functools import partial
 from .. import reference
 from ..gl.contexts import ContextError, create_compat_context, make_current, renderer_name
 from ..gl.renderer import Renderer
-from .configs import (COMPARE_CELLS, DENSITIES, LEGACY_PERPIXEL_NOTE, LIGHT_SETS, LIGHTS_CELLS, SHADES, Settings,
-                      base_scene, block_work, density_key, frame_configs, lab_scene, lights_scene)
+from .configs import (COMPARE_CELLS, DENSITIES, FLOOR, LEGACY_PERPIXEL_NOTE, LIGHT_SETS, LIGHTS_CELLS,
+                      LIGHTS_FLOOR, SHADES, SUBMIT, Key, Settings, base_scene, block_work, density_key,
+                      frame_configs, lab_scene, lights_key, lights_scene)
 from .metrics import PSNR_CAP, agreement, error_stats
 from .peer import Peer
 from .timing import (Floor, SubmitParts, Timed, cpu_run, frame_run, machine_description, measure, time_calls,
@@ -76,9 +77,9 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
     truth = truth_of(base, log) if any(c.group != "lights" for c in frames.values()) else None
     lights_truth = lights_truth_of(lights_base, log) if lights_base is not None else {}
     renderer, floor = Renderer(ctx), Floor(ctx, size)
-    floors = {"floor": floor}
+    floors = {FLOOR: floor}
     if lights_base is not None:
-        floors["floor/lights"] = Floor(ctx, lights_size)
+        floors[LIGHTS_FLOOR] = Floor(ctx, lights_size)
     paths = {"glsl": (ctx, renderer)}
     if legacy is not None:
         paths["legacy"] = (legacy.ctx, legacy)
@@ -88,8 +89,8 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
         if settings.runs("submit") else None
     try:
         timed = time_everything(ctx, paths, floors, frames, blocks, submit, settings, log)
-        m = Measured(frames, timed, render_images(paths, frames), truth, lights_truth, timed["floor"].ms,
-                     timed["floor/lights"].ms if "floor/lights" in timed else None)
+        m = Measured(frames, timed, render_images(paths, frames), truth, lights_truth, timed[FLOOR].ms,
+                     timed[LIGHTS_FLOOR].ms if LIGHTS_FLOOR in timed else None)
         results = [floor_row(m, floor.image())]
         if truth is not None:
             results += [*(density_rows(m) if settings.runs("density") else []),
@@ -99,7 +100,7 @@ def run_bench(ctx, settings: Settings, log=lambda msg: None, backend: str = "aut
                 results += reference_rows(m, settings, log)
             results += legacy_rows(m)
         if lights_base is not None:
-            results += lights_rows(m, floors["floor/lights"].image())
+            results += lights_rows(m, floors[LIGHTS_FLOOR].image())
         if submit is not None:
             results += submit_rows(m, submit)
     finally:
@@ -179,18 +180,19 @@ def lights_truth_of(lights_base, log) -> dict:
 
 def time_everything(ctx, paths: dict, floors: dict, frames: dict, blocks: list, submit, settings: Settings,
                     log) -> dict:
-    """Timed results by key (the floors, every frame key, "submit", "gen/<cells>", "upload/<cells>"). All
+    """Timed results by Key (the floors, every frame's, SUBMIT, and "gen" and "upload" per cells). All
     frames, of every path (`paths`: "glsl" and, where they run, "legacy" and "peer", each (context,
     renderer)), are measured in one interleaved pass so machine load hits them alike; the CPU block work in
     another, since it has no frame to finish and would only blur the frames' rounds."""
-    timed = {key: Timed(key, f.run) for key, f in floors.items()}
+    timed = {key: Timed(f"{key.what} {key.kind}".strip(), f.run) for key, f in floors.items()}
     timed.update({key: Timed(cfg.name, frame_run(*paths[cfg.path], cfg)) for key, cfg in frames.items()})
     if submit is not None:
-        timed["submit"] = Timed("submit", submit.run)
+        timed[SUBMIT] = Timed("submit", submit.run)
     cpu = {}
     for b in blocks:
-        cpu[f"gen/{b.cells}"] = Timed(f"block_draw {b.cells}x{b.cells}", cpu_run(b.generate))
-        cpu[f"upload/{b.cells}"] = Timed(f"upload {b.cells}x{b.cells} block", upload_run(ctx, b.generate()))
+        cpu[Key("gen", cells=b.cells)] = Timed(f"block_draw {b.cells}x{b.cells}", cpu_run(b.generate))
+        cpu[Key("upload", cells=b.cells)] = Timed(f"upload {b.cells}x{b.cells} block",
+                                                  upload_run(ctx, b.generate()))
     log(f"timing {len(timed)} frame configurations: {settings.warmup} warm-up + "
         f"{settings.rounds} rounds x {settings.frames} frames each")
     measure(list(timed.values()), settings.warmup, settings.rounds, settings.frames)
@@ -241,7 +243,7 @@ class Measured:
 
 def floor_row(m: Measured, image) -> dict:
     """The floor: the frame every ratio_to_floor divides by; it draws no terrain, so its error is 0."""
-    return m.row("floor", m.timed["floor"], "clear + full-screen quad", mean_err=0.0, max_err=0.0,
+    return m.row("floor", m.timed[FLOOR], "clear + full-screen quad", mean_err=0.0, max_err=0.0,
                  p99_err=0.0, psnr=PSNR_CAP,
                  note="reference point for every ratio_to_floor; its error is defined as 0",
                  pixels=int(image.shape[0] * image.shape[1]))
@@ -278,10 +280,10 @@ def block_rows(m: Measured, blocks: list) -> list:
     """The CPU work behind a per-draw upload, without drawing: generating one block, uploading its buffers."""
     rows = []
     for b in blocks:
-        rows.append(m.row("upload", m.timed[f"gen/{b.cells}"], kind="cpu", cells=b.cells, vertices=b.vertex_count,
+        rows.append(m.row("upload", m.timed[Key("gen", cells=b.cells)], kind="cpu", cells=b.cells, vertices=b.vertex_count,
                           note="geometry.block_draw: heights, normals, gradient colours, indices "
                                "(float64 -> float32)"))
-        rows.append(m.row("upload", m.timed[f"upload/{b.cells}"], kind="cpu", cells=b.cells,
+        rows.append(m.row("upload", m.timed[Key("upload", cells=b.cells)], kind="cpu", cells=b.cells,
                           bytes=b.upload_bytes,
                           note="ctx.buffer for vertices and 16-bit indices, ctx.finish, release"))
     return rows
@@ -329,7 +331,7 @@ def lights_rows(m: Measured, floor_image) -> list:
     gouraud rows carry their time as a ratio of the peer's."""
     floor = m.lights_floor_ms
     size = [int(floor_image.shape[1]), int(floor_image.shape[0])]
-    rows = [m.row("lights", m.timed["floor/lights"], f"floor {size[0]}x{size[1]}", floor_ms=floor, size=size,
+    rows = [m.row("lights", m.timed[LIGHTS_FLOOR], f"floor {size[0]}x{size[1]}", floor_ms=floor, size=size,
                   mean_err=0.0, max_err=0.0, p99_err=0.0, psnr=PSNR_CAP,
                   note="the lights group's reference point for ratio_to_floor; its error is defined as 0",
                   pixels=size[0] * size[1])]
@@ -341,7 +343,7 @@ def lights_rows(m: Measured, floor_image) -> list:
         extra = {"light_set": cfg.light_set, "shade": cfg.shade, "cells": LIGHTS_CELLS, "size": size,
                  "path": cfg.path, "uber": cfg.uber, "triangles": cfg.triangles}
         if cfg.path == "glsl":
-            special = f"lights/{cfg.light_set}/specialised/{cfg.shade}"
+            special = lights_key(cfg.light_set, "specialised", cfg.shade)
             extra["ratio_to_specialised"] = m.timed[k].ms / m.timed[special].ms
             extra["max_diff_vs_specialised"] = agreement(img, m.images[special], img[..., 3] == 255)["max_diff"]
             if not cfg.uber and cfg.shade == "gouraud" and cfg.light_set == "points8" and peer_key:
@@ -354,7 +356,7 @@ def lights_rows(m: Measured, floor_image) -> list:
 def submit_rows(m: Measured, submit: SubmitParts) -> list:
     """The CPU submission of an unchanged frame of the lab terrain (the density frame at COMPARE_CELLS),
     in parts (timing.SubmitParts): all of it, its draw calls alone, and the renderer's own share."""
-    ms, t = submit.ms(), m.timed["submit"]
+    ms, t = submit.ms(), m.timed[SUBMIT]
     cfg = submit.cfg
     common = {"kind": "cpu", "shade": cfg.shade, "cells": cfg.cells, "samples": len(submit.frame)}
     parts = (("renderer", "unchanged frame: the renderer's own CPU time",
