@@ -2,7 +2,8 @@
 
 Each mutation replaces one snippet of code with a plausible mistake. The runner copies a checkout to a
 temporary folder (the checkout itself is never touched), applies one mutation there, runs
-`pytest -x -q` on the chosen tests and records whether the suite failed (killed) or passed (survived).
+`pytest -x -q` on the chosen tests (the fast ones first, then the slow, display and network ones) and
+records whether the suite failed (killed) or passed (survived).
 A mutation finds its file by searching app/ and shaders/ for the snippet, which must occur exactly
 once, so the same list works on checkouts with different package layouts. The first snippet is the
 code as this checkout writes it (tests/test_mutation_snippets.py fails when one matches nothing or more
@@ -27,6 +28,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -270,14 +272,13 @@ def copy_checkout(src: Path, dst: Path) -> None:
 
 
 def suite_order(root: Path, source: Path) -> list:
-    """The whole of tests/, as pytest paths, with the tests nearest the mutated file first: tests/<its
-    package> (tests/gl for shaders/), then tests/backends, then the rest. Same tests, same verdict; a
-    killed mutation (pytest -x) just stops sooner."""
+    """The whole of tests/, as pytest paths, with the tests nearest the mutated file first: tests/backends
+    (every lighting case on GL and the reference) and tests/<its package> (tests/gl for shaders/), then
+    the rest. Same tests, same verdict; a killed mutation (pytest -x) just stops sooner."""
     rel = source.relative_to(root).parts
     near = "gl" if rel[0] == "shaders" else rel[1] if len(rel) > 2 else ""
     tests = root / "tests"
-    first = [tests / near] if near else []
-    first += [] if tests / "backends" in first else [tests / "backends"]
+    first = [tests / "backends"] + ([tests / near] if near and near != "backends" else [])
     rest = [p for p in sorted(tests.iterdir())
             if p not in first and (p.is_dir() and p.name not in ("tools", "__pycache__")
                                    or p.name.startswith("test_") and p.suffix == ".py")
@@ -285,22 +286,36 @@ def suite_order(root: Path, source: Path) -> list:
     return [str(p.relative_to(root)) for p in first if p.is_dir()] + [str(p.relative_to(root)) for p in rest]
 
 
+# The whole suite in two runs: `make test-fast`'s tests first, the rest only if those all pass. A kill
+# usually comes in the first; only a survivor pays for the slow tests.
+HALVES = ("not slow and not display and not network", "slow or display or network")
+
+
 def run_pytest(root: Path, tests: list, timeout: float) -> tuple:
-    """(outcome, seconds, first failure line, output) of `pytest -x -q` in `root`."""
+    """(outcome, seconds, first failure line, output) of `pytest -x -q` in `root`, in HALVES."""
+    t0 = time.monotonic()
+    for half in HALVES:
+        outcome, _, first, out = _pytest(root, ["-m", half, *tests], timeout - (time.monotonic() - t0))
+        if outcome != "survived":
+            break
+    return outcome, time.monotonic() - t0, first, out
+
+
+def _pytest(root: Path, args: list, timeout: float) -> tuple:
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
     # The snippet test fails on every mutated copy (its snippet is gone): it checks this file, not app/.
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-           f"--ignore={SNIPPET_TEST}", *tests]
+           f"--ignore={SNIPPET_TEST}", *args]
     t0 = time.monotonic()
     try:
-        p = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=timeout, env=env)
+        p = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=max(timeout, 1.0), env=env)
     except subprocess.TimeoutExpired:
         return "killed", time.monotonic() - t0, f"timeout after {timeout:.0f} s", ""
     dt = time.monotonic() - t0
     lines = (p.stdout + p.stderr).splitlines()
     first = next((l for l in lines if l.startswith(("FAILED ", "ERROR "))), "")
     out = p.stdout + p.stderr
-    if p.returncode == 0:
+    if p.returncode in (0, 5):         # passed, or this half selected nothing
         return "survived", dt, "", out
     if p.returncode in (1, 2, 3):      # failures, interrupted (collection error), internal error
         return "killed", dt, first or (lines[-1] if lines else f"exit {p.returncode}"), out
@@ -325,6 +340,8 @@ def table(before: Path, after: Path) -> int:
 
 
 def main(argv=None) -> int:
+    # SIGTERM ends the run like Ctrl+C: the running pytest is killed and the temporary copies removed.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("checkout", type=Path, nargs="?", help="a checkout of the project (its root folder)")
     ap.add_argument("--table", nargs=2, type=Path, metavar=("BEFORE", "AFTER"),
