@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
@@ -67,9 +69,48 @@ def output_name(scene_path: Path, out_dir: Path) -> Path:
     return out_dir / rel.with_suffix(".png")
 
 
+@dataclass(frozen=True)
+class Loaded:
+    """One scene file of a batch, read before anything is written: its scene, or why it did not load."""
+    path: Path
+    scene: object = None              # the Scene, sized
+    error: Optional[str] = None       # the SceneError's line
+
+
+def load_batch(files, args) -> tuple:
+    """([Loaded] in the files' order, every input file they read: the scene files and their height maps)."""
+    from ..scene import SceneError, load_scene
+    loaded, inputs = [], list(files)
+    for path in files:
+        try:
+            scene = sized(load_scene(path), args)
+        except SceneError as e:
+            loaded.append(Loaded(path, error=str(e)))
+            continue
+        inputs += scene_inputs(scene)
+        loaded.append(Loaded(path, scene))
+    return loaded, inputs
+
+
+def shoot(renderer, scene, path: Path, out_dir: Path, target: Path, name: str, args):
+    """Render one loaded scene to `target` in `out_dir`: (its gallery entry, ms)."""
+    from ..files import write_png
+    from ..scene import frame_draws
+    from . import gallery
+    draws = frame_draws(scene)
+    warn(scene, args, draws)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    img = renderer.render(scene, upload=args.upload, draws=draws)
+    ms = (time.perf_counter() - t0) * 1e3
+    write_png(target, img)
+    labels = [renderer.variant_label(scene, d) for d in draws]
+    return gallery.rendered(name, path, target.relative_to(out_dir), scene, draws, labels), ms
+
+
 def cmd_shots(args) -> int:
-    from ..files import PathError, check_output, write_png
-    from ..scene import SceneError, frame_draws, load_scene
+    from ..files import PathError, check_output
+    from ..scene import SceneError
     from . import gallery
 
     out_dir = Path(args.output)
@@ -84,14 +125,7 @@ def cmd_shots(args) -> int:
                              f"({shown(output_name(path, out_dir))}); render them into separate folders")
     # Every scene is read before anything is written, so that no output can land on an input (a scene
     # file or its height map); a scene that does not load is reported in its turn below.
-    loaded, inputs = [], list(files)
-    for path in files:
-        try:
-            scene = sized(load_scene(path), args)
-            inputs += scene_inputs(scene)
-        except SceneError as e:
-            scene = e
-        loaded.append((path, scene))
+    loaded, inputs = load_batch(files, args)
     make_output_dir(out_dir)
     index = out_dir / "index.html"
     for target in [output_name(path, out_dir) for path in files] + [index]:
@@ -101,32 +135,24 @@ def cmd_shots(args) -> int:
             raise UsageError(str(e)) from None
     ctx, renderer = open_renderer(args)
     shots = []
-    for i, (path, scene) in enumerate(loaded, 1):
-        tag = f"[{i}/{len(files)}]"
+    for i, item in enumerate(loaded, 1):
+        tag, path = f"[{i}/{len(files)}]", item.path
         target = output_name(path, out_dir)
-        rel = target.relative_to(out_dir)
-        name = rel.with_suffix("").as_posix()
-        try:
-            if isinstance(scene, SceneError):
-                raise scene
-            draws = frame_draws(scene)
-            warn(scene, args, draws)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            t0 = time.perf_counter()
-            img = renderer.render(scene, upload=args.upload, draws=draws)
-            ms = (time.perf_counter() - t0) * 1e3
-            write_png(target, img)
-            shots.append(gallery.rendered(name, path, rel, scene, draws,
-                                          [renderer.variant_label(scene, d) for d in draws]))
-            print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
-            continue
-        except (SceneError, PathError) as e:
-            error = str(e)
-        except OSError as e:
-            error = f"{shown(path)}: cannot write output {shown(target)} ({e.strerror})"
-        except Exception as e:  # one broken scene must not stop the batch or print a traceback
-            first = (str(e).strip().splitlines() or [""])[0]
-            error = f"{shown(path)}: {type(e).__name__}: {first}"
+        name = target.relative_to(out_dir).with_suffix("").as_posix()
+        error = item.error
+        if error is None:
+            try:
+                shot, ms = shoot(renderer, item.scene, path, out_dir, target, name, args)
+                shots.append(shot)
+                print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
+                continue
+            except (SceneError, PathError) as e:
+                error = str(e)
+            except OSError as e:
+                error = f"{shown(path)}: cannot write output {shown(target)} ({e.strerror})"
+            except Exception as e:  # one broken scene must not stop the batch or print a traceback
+                first = (str(e).strip().splitlines() or [""])[0]
+                error = f"{shown(path)}: {type(e).__name__}: {first}"
         shots.append(gallery.failed(name, path, error))
         print(f"{tag} error: {error}", file=sys.stderr, flush=True)
     failed = sum(1 for s in shots if s.error)
