@@ -37,7 +37,7 @@ def register(subparsers) -> None:
 def cmd_lab(args) -> int:
     from pathlib import Path
 
-    from ..lab.window import run
+    from ..lab.window import LabOptions, run
     from ..scene import load_scene
 
     shot = Path(args.screenshot) if args.screenshot else None
@@ -50,9 +50,9 @@ def cmd_lab(args) -> int:
     shot_dir = Path(args.shot_dir)
     check_output_dir(shot_dir)
     warn(scene, args)
-    return run(scene, args.scene, args.width or scene.target.width, args.height or scene.target.height,
-               frames=args.frames, shot=shot, shot_dir=shot_dir, hidden=args.hidden, say=_say,
-               news=_quiet if args.quiet else _say)
+    return run(scene, args.scene, LabOptions(args.width or scene.target.width, args.height or scene.target.height,
+                                             frames=args.frames, shot=shot, shot_dir=shot_dir, hidden=args.hidden,
+                                             say=_say, news=_quiet if args.quiet else _say))
 
 
 def _say(line: str) -> None:

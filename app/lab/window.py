@@ -11,8 +11,9 @@ import functools
 import re
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -147,18 +148,31 @@ def connect(window, state: LabState, news=print) -> None:
     glfw.set_scroll_callback(window, lambda win, x, y: state.on_scroll(y))
 
 
-def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[int] = None,
-        shot: Optional[Path] = None, shot_dir: Path = Path("."), hidden: bool = False, say=print,
-        news=print) -> int:
-    """The window loop of `python -m app lab`: `frames` frames (None: until closed), the last one saved
-    to `shot` if given, P/F12 screenshots into `shot_dir`. `say` answers the user's requests, `news`
-    prints the change log and diagnostics (module doc)."""
-    state = LabState(scene, shot_dir=shot_dir)
+@dataclass(frozen=True)
+class LabOptions:
+    """How `python -m app lab` runs its window: `width` x `height`, `frames` frames (None: until closed),
+    the last one saved to `shot` if given, P/F12 screenshots into `shot_dir`; `say` answers the user's
+    requests, `news` prints the change log and diagnostics (module doc)."""
+    width: int
+    height: int
+    frames: Optional[int] = None
+    shot: Optional[Path] = None
+    shot_dir: Path = Path(".")
+    hidden: bool = False
+    say: Callable[[str], None] = print
+    news: Callable[[str], None] = print
+
+
+def run(scene: Scene, scene_path, options: LabOptions) -> int:
+    """The window loop of `python -m app lab` on `scene` (read from `scene_path`)."""
+    width, height, frames, shot, say, news = (options.width, options.height, options.frames, options.shot,
+                                              options.say, options.news)
+    state = LabState(scene, shot_dir=options.shot_dir)
     news(key_help())
 
     import glfw
     try:
-        window, ctx = create_window(width, height, state.title(), visible=not hidden)
+        window, ctx = create_window(width, height, state.title(), visible=not options.hidden)
     except GlfwError as e:
         raise ContextError(f"no window: {e}") from None
     except Exception as e:   # moderngl.create_context reports failures as plain Exceptions

@@ -123,14 +123,14 @@ LAB_BESIDE_A_DEVICE = r"""
 import sys
 import numpy as np
 import app.device as d3d9
-from app.lab.window import run
+from app.lab.window import LabOptions, run
 from app.scene import load_scene
 
 with d3d9.Device(32, 24, window=True) as device:
     device.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0xFF336699, 1.0, 0)
     first = device.Present()
-    run(load_scene(sys.argv[1]), sys.argv[1], 64, 48, frames=2, hidden=True, say=lambda *a: None,
-        news=lambda *a: None)
+    run(load_scene(sys.argv[1]), sys.argv[1], LabOptions(64, 48, frames=2, hidden=True, say=lambda *a: None,
+                                                         news=lambda *a: None))
     device.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0xFF996633, 1.0, 0)
     second = device.Present()                     # the device's window still works after the lab's ended
 print(first[0, 0].tolist(), second[0, 0].tolist())
