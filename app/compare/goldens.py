@@ -35,7 +35,7 @@ class Tolerance:
 
 
 def scene_name(scene_path, scenes_dir=SCENES) -> str:
-    """'lighting/spot' for assets/scenes/lighting/spot.toml: the key for golden and tolerance."""
+    """'lights/spot' for assets/scenes/lights/spot.toml: the key for golden and tolerance."""
     return Path(scene_path).resolve().relative_to(Path(scenes_dir).resolve()).with_suffix("").as_posix()
 
 
