@@ -119,9 +119,11 @@ def test_light_drops_name_the_terms_that_add_nothing():
 
 def _bounded(lights, positions=((0.0, 0.0, 10.0), (4.0, 2.0, 12.0), (4.0, 0.0, 10.0)), normals=None,
              material=d3d.Material(diffuse=(1, 1, 1, 1), specular=(1, 1, 1, 1), power=20.0),
-             state=RenderState(specularenable=True)):
+             state=RenderState(specularenable=True), world=None):
     data = {"draw": [{"fvf": "xyz|normal", "positions": [list(p) for p in positions],
                       "normals": normals or [[0.0, 0.0, -1.0]] * len(positions)}]}
+    if world is not None:
+        data["transform"] = {"world": world}
     s = parse_scene(data, "b.toml")
     d = frame_draws(s)[0]
     d = replace(d, render_state=state)
@@ -145,6 +147,33 @@ def test_ordinary_lights_are_bounded_and_overflowing_ones_are_not():
                         material=d3d.Material(specular=(1, 1, 1, 1), power=40.0))
     assert _bounded([point((2.0, 1.0, 0.0), 50.0)], normals=long,
                     material=d3d.Material(specular=(1, 1, 1, 1), power=4.0))
+
+
+def test_the_bound_follows_the_normal_matrix_the_specular_model_and_the_material():
+    """Each factor of the bound, by hand against BOUND_LIMIT = FLT_MAX/1024 = 3.3e35:
+    - World = 0.1·I: the normal matrix (inverse-transpose) is 10·I, so unit normals become |N| = 10 and the
+      specular factor's bound is 10^40 = 1e40: not bounded; under the identity it is 1: bounded.
+    - |N| = 10, Power 16: halfway bounds the factor by 10^16 (bounded), reflect by (2|N|² + 1)^16 =
+      201^16 = 7e36 (not bounded).
+    - A light Diffuse of 1e30 is bounded alone (|N| = 1, Atten <= 1), but times a material Diffuse of
+      1e10 the colour reaches 1e40: not bounded.
+    Catches a bound that leaves out the normal matrix, takes reflect's E·R for N·H, or forgets the
+    material colours: each would drop the clamps where a product can overflow."""
+    lamp = point((2.0, 1.0, 0.0), 50.0)
+    shiny = d3d.Material(specular=(1, 1, 1, 1), power=40.0)
+    tenth = [[0.1, 0, 0, 0], [0, 0.1, 0, 0], [0, 0, 0.1, 0], [0, 0, 0, 1]]
+    assert _bounded([lamp], material=shiny)
+    assert not _bounded([lamp], material=shiny, world=tenth)
+    long = [[0.0, 0.0, -10.0]] * 3
+    power16 = d3d.Material(specular=(1, 1, 1, 1), power=16.0)
+    assert _bounded([lamp], normals=long, material=power16)
+    assert not _bounded([lamp], normals=long, material=power16,
+                        state=RenderState(specularenable=True, specular_model="reflect"))
+    hot = d3d.to_view(d3d.Light(type="point", diffuse=(1e30, 0, 0, 1), position=(2, 1, 0), range=50.0,
+                                attenuation0=1.0), np.identity(4))
+    plain = RenderState(specularenable=False)
+    assert _bounded([hot], material=d3d.Material(diffuse=(1, 1, 1, 1)), state=plain)
+    assert not _bounded([hot], material=d3d.Material(diffuse=(1e10, 1, 1, 1)), state=plain)
 
 
 # --- GL: every leaving-out keeps the pixels --------------------------------------------------------------
