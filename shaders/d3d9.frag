@@ -1,6 +1,6 @@
 // Fragment stage: D3D9's output merge of colour0 and colour1, or, for PERPIXEL, the same lighting
 // equation evaluated per fragment from interpolated view-space position and normal.
-// Prepended by app/gl/variants.py (assemble): #version, the variant's #defines, then d3d9_lighting.glsl.
+// Prepended by app/variants.py: #version, the variant's #defines, then d3d9_lighting.glsl.
 
 #if SHADE_FLAT
 #define SHADE_QUALIFIER flat

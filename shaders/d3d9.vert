@@ -1,5 +1,5 @@
 // Vertex stage: D3D9's transform and, except in PERPIXEL, its lighting.
-// Prepended by app/gl/variants.py (assemble): #version, the variant's #defines, then d3d9_lighting.glsl.
+// Prepended by app/variants.py: #version, the variant's #defines, then d3d9_lighting.glsl.
 
 #if FVF_XYZRHW
 in vec4 in_position;    // D3DFVF_XYZRHW: x, y in back-buffer pixels (D3D pixel centres on integers), z, rhw

@@ -1,4 +1,4 @@
-// Direct3D 9 fixed-function lighting (the lighting contract, d3d9-lighting.md), in view space.
+// Direct3D 9 fixed-function lighting (../shared/spec/d3d9-lighting.md), in view space.
 //
 // One source serves both kinds of variant. A specialised variant gets its state as #defines from the
 // variant key (app/gl/variants.py), so every `if` below on a state folds to a constant and the light list

@@ -9,7 +9,7 @@ with a float64 ground truth computed here in NumPy, independently of GL and of a
   coordinates) is cast through the inverse view-projection and intersected with the analytic height
   field by conservative sphere tracing (steps of f/L, L a per-ray Lipschitz bound of f(t) = ray_y(t) -
   h(x(t), z(t)), so the first intersection is never stepped over); the D3D9 lighting equation
-  (the lighting contract, d3d9-lighting.md) is then evaluated there in float64 with the analytic normal and the
+  (../shared/spec/d3d9-lighting.md) is then evaluated there in float64 with the analytic normal and the
   vertex-colour gradient taken at that height (unquantised), saturated and rounded to 8 bits.
 * errors: over pixels covered in both images (the clear colour's alpha is set to 0 so coverage is
   alpha == 255), per RGB channel in 8-bit levels: mean, 99th percentile (of each pixel's largest channel
@@ -280,9 +280,8 @@ def block_rows(m: Measured, blocks: list) -> list:
     """The CPU work behind a per-draw upload, without drawing: generating one block, uploading its buffers."""
     rows = []
     for b in blocks:
-        rows.append(m.row("upload", m.timed[Key("gen", cells=b.cells)], kind="cpu", cells=b.cells,
-                          vertices=b.vertex_count,
-                          note="scene.block_draw: heights, normals, gradient colours, indices "
+        rows.append(m.row("upload", m.timed[Key("gen", cells=b.cells)], kind="cpu", cells=b.cells, vertices=b.vertex_count,
+                          note="geometry.block_draw: heights, normals, gradient colours, indices "
                                "(float64 -> float32)"))
         rows.append(m.row("upload", m.timed[Key("upload", cells=b.cells)], kind="cpu", cells=b.cells,
                           bytes=b.upload_bytes,

@@ -2,7 +2,7 @@
 field, and the D3D9 lighting equation is evaluated there with the true normal.
 
 Independent by design: it has its own normalize, light transform and lighting equation (written from
-the lighting contract, d3d9-lighting.md), because the error it reports must not come from the code it measures.
+../shared/spec/d3d9-lighting.md), because the error it reports must not come from the code it measures.
 """
 from __future__ import annotations
 

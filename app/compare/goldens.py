@@ -35,7 +35,7 @@ class Tolerance:
 
 
 def scene_name(scene_path, scenes_dir=SCENES) -> str:
-    """'lights/spot' for assets/scenes/lights/spot.toml: the key for golden and tolerance."""
+    """'lighting/spot' for assets/scenes/lighting/spot.toml: the key for golden and tolerance."""
     return Path(scene_path).resolve().relative_to(Path(scenes_dir).resolve()).with_suffix("").as_posix()
 
 

@@ -1,4 +1,4 @@
-"""The device API: the lecture's D3D9 calls in Python (its contract: device-api.md).
+"""The device API: the lecture's D3D9 calls in Python (contract: ../shared/spec/device-api.md).
 
     from app.device import *          # or: import app.device as d3d9
 

@@ -60,7 +60,7 @@ class LabState:
         self.overrides: dict = {}       # RenderState field -> value, applied to every draw and block
         self.lights = tuple(self.base.lights)
         self.grid: Optional[int] = None
-        self.terrain = None             # scene.Terrain while the dynamic-terrain exercise runs
+        self.terrain = None             # geometry.Terrain while the dynamic-terrain exercise runs
         self.version = 0                # bumped whenever the geometry or its states change
         self._draws = None
         self._terrain_draws: dict = {}  # terrain block key -> its Draw with the lab's states

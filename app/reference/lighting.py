@@ -1,4 +1,4 @@
-"""Direct3D 9 fixed-function vertex lighting in float64, written from the lighting contract (d3d9-lighting.md).
+"""Direct3D 9 fixed-function vertex lighting in float64, written from ../shared/spec/d3d9-lighting.md.
 
 This is the independent half of the GL check: it never looks at the shaders. Everything works on
 arrays of points so the same `shade` serves per-vertex lighting (GOURAUD, FLAT, PHONG) and this

@@ -201,7 +201,7 @@ def render(scene, draws=None) -> tuple:
     """The frame as D3D9 would draw it, pixel-matched to the GL renderer on llvmpipe.
 
     Returns (image (H, W, 4) uint8 RGBA, first row = top; coverage (H, W) bool: pixels some draw wrote).
-    `draws` defaults to scene.frame_draws(scene).
+    `draws` defaults to geometry.frame_draws(scene).
     """
     W, H = scene.target.width, scene.target.height
     clear = d3d.d3dcolor_bytes([scene.target.clear])[0][[2, 1, 0, 3]]

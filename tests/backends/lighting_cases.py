@@ -1,7 +1,7 @@
 """D3D9's fixed-function lighting, case by case, with the expected colours worked out by hand.
 
 Each builder below sets up a small scene (identity transforms unless said: view space = the positions
-as given) and writes down what the lighting contract (d3d9-lighting.md) gives for it, with the arithmetic next
+as given) and writes down what ../shared/spec/d3d9-lighting.md gives for it, with the arithmetic next
 to the numbers. Nothing here calls the code under test.
 """
 from __future__ import annotations

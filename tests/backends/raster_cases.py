@@ -1,6 +1,6 @@
 """D3D9's rasterization rules, case by case: coverage (top-left rule, half-pixel centres), culling,
 the depth test, FLAT's first vertex, interpolation, clipping. Every expected frame is written down here
-from the rules (the lighting contract, d3d9-lighting.md: "Conventions" and "Per pixel"), never rendered.
+from the rules (../shared/spec/d3d9-lighting.md, "Conventions" and "Per pixel"), never rendered.
 
 Draws are unlit (LIGHTING FALSE), so a pixel's colour is its vertices' D3DCOLOR.
 """

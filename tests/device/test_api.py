@@ -1,4 +1,4 @@
-"""The device API's names, constants, structs and D3DX helpers, as the device-API contract (device-api.md) lists
+"""The device API's names, constants, structs and D3DX helpers, as ../shared/spec/device-api.md lists
 them. Values are typed in from d3d9types.h (via the contract), never read back from the code."""
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Issue 15: D3D9's vertex pipeline as Windows runs it, on every backend (GL specialised, GL uber, the
-NumPy reference), with expected values derived by hand from the lighting contract (d3d9-lighting.md):
+NumPy reference), with expected values derived by hand from ../shared/spec/d3d9-lighting.md:
 projective World·View (the whole 4-vector, the 4x4 normal matrix), the specular alpha, pre-transformed
 XYZRHW vertices, `process` (ProcessVertices), the lighting edges a mutation review found untested,
 and products that overflow float32."""

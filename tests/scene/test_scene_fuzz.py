@@ -1,6 +1,6 @@
 """Property test: any table at all given to the loader gives a Scene or a SceneError, nothing else.
 
-Scenes are drawn from the contract's keys (scene-format.md) with mostly plausible values,
+Scenes are drawn from the contract's keys (../shared/spec/scene-format.md) with mostly plausible values,
 and every value may instead be anything TOML can hold (any type, nan, inf, huge integers, dates, nested
 arrays and tables), with unknown keys sprinkled in. A scene that loads must also be safe to draw: its
 vertex streams, World·View matrices and light uniforms are finite 32-bit floats (no silent NaN).

@@ -1,6 +1,6 @@
 """Every validation rule of the spec and the scene contract: bad input is one clear SceneError.
 
-Rules: the lighting contract (d3d9-lighting.md, "Validation") and the scene-format contract (unknown keys,
+Rules: ../shared/spec/d3d9-lighting.md ("Validation") and ../shared/spec/scene-format.md (unknown keys,
 types, required keys, enums, FVF consistency). Each case feeds one bad value to the loader and checks the
 table and key the message names; every case also goes through the CLI (`app.cli.main`, in process), which
 must exit 2 with one line on stderr, no traceback and no output file (tests/cli/test_smoke.py runs one
