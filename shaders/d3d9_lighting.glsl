@@ -8,9 +8,10 @@
 //
 // Values come in two std140 uniform blocks, written by the renderer only when they change: Lights (the
 // lights that reach the draw, in slot order) and Draw (transforms, material, D3DRS_AMBIENT and what is
-// constant per draw, such as Ce + Ca·Ga). A specialised per-pixel fragment stage may read its lights'
-// values from flat varyings instead (LIGHT0..LIGHT7, defined by app/gl/variants.py): the same values,
-// passed through unchanged by the vertex stage.
+// constant per draw, such as Ce + Ca·Ga). Their declarations, struct Light and LIGHT_SLOTS (8) come
+// before this file, generated from the one table of their layout (app/gl/blocks.py). A specialised
+// per-pixel fragment stage may read its lights' values from flat varyings instead (LIGHT0..LIGHT7,
+// defined by app/gl/variants.py): the same values, passed through unchanged by the vertex stage.
 
 #define LIGHT_DIRECTIONAL 0
 #define LIGHT_POINT 1
@@ -18,44 +19,6 @@
 #define SOURCE_MATERIAL 0
 #define SOURCE_COLOR1 1
 #define SOURCE_COLOR2 2
-
-// One D3DLIGHT9, moved to view space on the CPU (float64, then float32).
-struct Light {
-    vec4 diffuse;       // rgb used
-    vec4 specular;      // rgb used (Specular.a plays no part)
-    vec4 ambient;       // rgb used
-    vec4 position;      // xyz: view space; w: Range
-    vec4 direction;     // xyz: view space, unit length, where the light points; w: Falloff
-    vec4 attenuation;   // Attenuation0, 1, 2
-    vec4 cone;          // cos(Theta/2), cos(Phi/2)
-};
-
-layout(std140) uniform Lights {
-    Light u_light[8];
-    ivec4 u_light_type[2];      // uber: the type of slot i is u_light_type[i / 4][i % 4]
-    int u_light_count;          // uber
-};
-
-layout(std140) uniform Draw {
-    mat4 u_world_view;          // uploaded transposed, so `v * M` reads as D3D's row-vector v·M
-    mat4 u_projection;
-    mat3 u_normal_matrix;       // upper-left 3x3 of the inverse-transpose of the 4x4 World·View (CPU)
-    vec4 u_mat_diffuse;         // D3DMATERIAL9
-    vec4 u_mat_ambient;
-    vec4 u_mat_specular;
-    vec4 u_mat_emissive;
-    vec4 u_global_ambient;      // D3DRS_AMBIENT as a colour (Ga)
-    vec4 u_base_color;          // Ce + Ca·Ga, folded on the CPU, for Ca and Ce both from the material
-    vec2 u_pixel_offset;        // (1/width, 1/height): D3D pixel centres sit on integers, GL's on +0.5
-    float u_mat_power;
-    int u_lighting;             // uber only, from here on
-    int u_specular;
-    int u_reflect;
-    int u_localviewer;
-    int u_normalizenormals;
-    int u_has_normal;
-    ivec4 u_sources;            // diffuse, specular, ambient, emissive material sources
-};
 
 #if UBER
 #define STATE_LIGHTING (u_lighting != 0)
@@ -236,7 +199,7 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
     }
     Sums s = Sums(vec3(0.0), vec3(0.0), vec3(0.0));
 #if UBER
-    for (int i = 0; i < 8; ++i) {
+    for (int i = 0; i < LIGHT_SLOTS; ++i) {
         if (i >= u_light_count) break;
         int type = u_light_type[i / 4][i % 4];
         if (type == LIGHT_DIRECTIONAL) directional_light(u_light[i], P, N, E, s);

@@ -5,7 +5,7 @@ Nothing here decides anything the renderer decides. The export plans the frame w
 given to glShaderSource (Renderer.program_sources), the vertex layout its vertex array was built with
 (renderer.vertex_layout), the bytes of its two std140 blocks, its raster state. The only work done here
 is naming: GL's names for those states and formats, and the blocks' members decoded from their bytes
-at the offsets the renderer writes them (renderer.uniform_blocks). So the export cannot drift from what
+at the offsets the renderer writes them (blocks.uniform_blocks). So the export cannot drift from what
 `render` draws: tests/gl/test_export.py replays it in a fresh context and requires the same pixels.
 """
 from __future__ import annotations
@@ -18,7 +18,8 @@ import moderngl
 import numpy as np
 
 from ..scene import Scene
-from .renderer import POLYGON_MODES, Renderer, fragment_uniforms_gathered, uniform_blocks, vertex_layout
+from .blocks import uniform_blocks
+from .renderer import POLYGON_MODES, Renderer, fragment_uniforms_gathered, vertex_layout
 
 # GL's names for the values the renderer hands moderngl.
 GL_MODES = {moderngl.TRIANGLES: "GL_TRIANGLES", moderngl.TRIANGLE_STRIP: "GL_TRIANGLE_STRIP",

@@ -25,6 +25,8 @@ import numpy as np
 
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
+from .blocks import (DRAW_BINDING, DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_SLOTS, LIGHT_WORDS, LIGHTS_BINDING,
+                     LIGHTS_COUNT, LIGHTS_TYPES, LIGHTS_WORDS)
 from .contexts import gl_proc_address, make_current
 from .variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, draw_variant, slot_order
 
@@ -38,36 +40,6 @@ ATTRIBUTE_SIZES = {"3f": 12, "4f": 16, "4f1": 4}
 UPLOADS = ("up", "static")
 GL_FRONT_AND_BACK = 0x0408
 POLYGON_MODES = {"point": 0x1B00, "wireframe": 0x1B01, "solid": 0x1B02}   # D3DFILLMODE -> GL_POINT/LINE/FILL
-LIGHTS_BINDING, DRAW_BINDING = 0, 1      # uniform block binding points of "Lights" and "Draw"
-
-# std140 layouts of the two blocks (shaders/d3d9_lighting.glsl), in 4-byte words.
-LIGHT_WORDS = 28                         # struct Light: 7 vec4
-LIGHT_FIELD = {"diffuse": 0, "specular": 4, "ambient": 8, "position": 12, "range": 15, "direction": 16,
-               "falloff": 19, "attenuation": 20, "cone": 24}
-LIGHTS_TYPES, LIGHTS_COUNT, LIGHTS_WORDS = 8 * LIGHT_WORDS, 8 * LIGHT_WORDS + 8, 8 * LIGHT_WORDS + 12
-DRAW_FIELD = {"world_view": 0, "projection": 16, "normal_matrix": 32, "mat_diffuse": 44, "mat_ambient": 48,
-              "mat_specular": 52, "mat_emissive": 56, "global_ambient": 60, "base_color": 64,
-              "pixel_offset": 68, "mat_power": 70, "lighting": 71, "specular": 72, "reflect": 73,
-              "localviewer": 74, "normalizenormals": 75, "has_normal": 76, "sources": 80}
-DRAW_WORDS = 84
-DRAW_TYPES = {"world_view": "mat4", "projection": "mat4", "normal_matrix": "mat3", "pixel_offset": "vec2",
-              "mat_power": "float", "sources": "ivec4", **{k: "int" for k in ("lighting", "specular", "reflect",
-                                                                              "localviewer", "normalizenormals",
-                                                                              "has_normal")}}
-LIGHT_STRUCT = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")  # vec4 each
-
-
-def uniform_blocks() -> dict:
-    """{block name: (binding, size in bytes, [(GLSL member name, GLSL type, byte offset)])}: the std140
-    layout lights_block and draw_block write, member by member as GL names them (u_light[2].position),
-    for the porters' export (app/gl/export.py). A vector's words follow each other; a matrix is its
-    columns, each starting on 16 bytes."""
-    lights = [(f"u_light[{i}].{m}", "vec4", 4 * (i * LIGHT_WORDS + LIGHT_FIELD[m]))
-              for i in range(8) for m in LIGHT_STRUCT]
-    lights += [(f"u_light_type[{k}]", "ivec4", 4 * LIGHTS_TYPES + 16 * k) for k in range(2)]
-    lights.append(("u_light_count", "int", 4 * LIGHTS_COUNT))
-    draw = [(f"u_{name}", DRAW_TYPES.get(name, "vec4"), 4 * word) for name, word in DRAW_FIELD.items()]
-    return {"Lights": (LIGHTS_BINDING, 4 * LIGHTS_WORDS, lights), "Draw": (DRAW_BINDING, 4 * DRAW_WORDS, draw)}
 
 
 def _mat4(m: np.ndarray) -> np.ndarray:
@@ -182,9 +154,10 @@ def apply_render_state(ctx, st: d3d.RenderState, fbo, polygon_mode) -> None:
 
 
 def lights_block(lights: list) -> bytes:
-    """The Lights block for `lights` (ViewLights in slot order): values float64 -> float32."""
+    """The Lights block (app/gl/blocks.py) for `lights` (ViewLights in slot order): values float64 ->
+    float32."""
     w = np.zeros(LIGHTS_WORDS, dtype=np.float64)
-    types = np.zeros(8, dtype=np.int32)
+    types = np.zeros(LIGHT_SLOTS, dtype=np.int32)
     for i, v in enumerate(lights):
         L, b, f = v.light, i * LIGHT_WORDS, LIGHT_FIELD
         w[b + f["diffuse"]: b + f["diffuse"] + 4] = L.diffuse
@@ -199,13 +172,13 @@ def lights_block(lights: list) -> bytes:
         types[i] = LIGHT_TYPE_ORDER.index(L.type)
     out = w.astype(np.float32)
     ints = out.view(np.int32)
-    ints[LIGHTS_TYPES: LIGHTS_TYPES + 8] = types
+    ints[LIGHTS_TYPES: LIGHTS_TYPES + LIGHT_SLOTS] = types
     ints[LIGHTS_COUNT] = len(lights)
     return out.tobytes()
 
 
 def draw_block(scene: Scene, draw: Draw, world_view: np.ndarray, size) -> bytes:
-    """The Draw block of `draw`: transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the
+    """The Draw block (app/gl/blocks.py) of `draw`: transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the
     shader would compute it, for draws where both come from the material) and, for the uber variant, the
     states the specialised ones bake in."""
     w = np.zeros(DRAW_WORDS, dtype=np.float64)

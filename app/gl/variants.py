@@ -24,12 +24,12 @@ import numpy as np
 from .. import d3d
 from ..d3d import FVF, RenderState
 from ..resources import SHADER_DIR
+from .blocks import LIGHT, glsl_declarations
 
 GLSL_VERSION = "#version 330 core"
 LIGHT_FUNCTIONS = {"directional": "directional_light", "point": "point_light", "spot": "spot_light"}
 LIGHT_TYPE_ORDER = ("directional", "point", "spot")     # slot order, and the codes the uber shader reads
 SOURCE_CODES = {"material": 0, "color1": 1, "color2": 2}
-MAX_LIGHTS = 8
 
 
 def slot_order(lights) -> list:
@@ -318,7 +318,7 @@ def scene_variants(scene, draws, uber: bool = False) -> list:
 # lights, then material values, as the varying budget holds; whatever does not fit is read from the
 # blocks as before.
 
-STRUCT_FIELDS = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")
+STRUCT_FIELDS = tuple(name for name, _, _, _ in LIGHT)      # struct Light's vec4 members, in order
 # The Draw block's values a fragment stage reads, as (macro, block member, components).
 MATERIAL_VALUES = {"diffuse": ("MAT_DIFFUSE", "u_mat_diffuse", "xyzw"),
                    "specular": ("MAT_SPECULAR", "u_mat_specular", "xyz"),     # Cs.a: not per pixel
@@ -435,4 +435,5 @@ def assemble(key: VariantKey, stage: str, feedback: bool = False, varying_vec4s:
     lines += [f"#define {k} {v}" for k, v in {**key.defines(), "FEEDBACK": int(feedback),
                                                "TARGET_CLAMPS": int(target_clamps)}.items()]
     lines += vert if stage == "vert" else frag
-    return "\n".join(lines) + "\n#line 1 1\n" + _read("d3d9_lighting.glsl") + "\n#line 1 2\n" + _read(f"d3d9.{stage}")
+    return ("\n".join(lines) + "\n" + glsl_declarations() + "#line 1 1\n" + _read("d3d9_lighting.glsl")
+            + "\n#line 1 2\n" + _read(f"d3d9.{stage}"))

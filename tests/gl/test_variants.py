@@ -295,7 +295,7 @@ def test_one_directional_light_has_no_loop_and_no_spot_code(stage, shade):
 def test_uber_variant_loops_over_eight_lights():
     key = VariantKey.for_draw(FVF(normal=True), RenderState(), ("directional",), uber=True)
     text, _ = active_source(assemble(key, "vert"))
-    assert re.search(r"for\s*\(\s*int i = 0; i < 8;", text)
+    assert re.search(r"for\s*\(\s*int i = 0; i < LIGHT_SLOTS;", text) and "#define LIGHT_SLOTS 8\n" in text
     assert _calls(text, "spot_light") and _calls(text, "point_light") and _calls(text, "directional_light")
 
 
