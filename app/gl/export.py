@@ -168,9 +168,9 @@ def decode_block(data: bytes, members) -> dict:
     return out
 
 
-def gl_raster_state(state: tuple) -> dict:
-    """The renderer's raster_state() in GL's names."""
-    cull, depth, zwrite, fill, provoking = state
+def gl_raster_state(state) -> dict:
+    """The renderer's raster_state() (a RasterState) in GL's names."""
+    cull, depth, zwrite, fill, provoking = state.cull, state.depth, state.zwrite, state.fill, state.provoking
     return {"cull_face": GL_CULL_FACES[cull] if cull else None, "front_face": "GL_CCW",
             "depth_test": depth is not None, "depth_func": GL_DEPTH_FUNCS[depth] if depth else None,
             "depth_mask": bool(zwrite), "polygon_mode": GL_POLYGON_MODES[fill],

@@ -109,9 +109,18 @@ def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
     return out
 
 
-def raster_state(st: d3d.RenderState, shade: str) -> tuple:
-    """D3D9's cull, depth and fill states as the GL state they set, for a clip space whose y is mirrored:
-    (cull face or None, depth func or None, depth writes, polygon mode, provoking vertex)."""
+@dataclasses.dataclass(frozen=True)
+class RasterState:
+    """D3D9's cull, depth and fill states as the GL state they set (raster_state)."""
+    cull: Optional[str]           # moderngl's cull face, "back" or "front"; None: no culling
+    depth: Optional[str]          # moderngl's depth func ("<=", ...); None: no depth test
+    zwrite: bool                  # depth writes
+    fill: int                     # glPolygonMode's GL_POINT, GL_LINE or GL_FILL
+    provoking: int                # moderngl's FIRST_ or LAST_VERTEX_CONVENTION
+
+
+def raster_state(st: d3d.RenderState, shade: str) -> RasterState:
+    """D3D9's cull, depth and fill states as the GL state they set, for a clip space whose y is mirrored."""
     # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen turning:
     # D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
     cull = None if st.cullmode == "none" else ("back" if st.cullmode == "ccw" else "front")
@@ -119,31 +128,31 @@ def raster_state(st: d3d.RenderState, shade: str) -> tuple:
     # and a per-pixel variant's flat light values, which every vertex carries alike), and llvmpipe draws
     # faster with GL's default, the last vertex.
     provoking = moderngl.FIRST_VERTEX_CONVENTION if shade == "flat" else moderngl.LAST_VERTEX_CONVENTION
-    return (cull, DEPTH_FUNCS[st.zfunc] if st.zenable else None, bool(st.zwriteenable),
-            POLYGON_MODES[st.fillmode], provoking)
+    return RasterState(cull, DEPTH_FUNCS[st.zfunc] if st.zenable else None, bool(st.zwriteenable),
+                       POLYGON_MODES[st.fillmode], provoking)
 
 
-def apply_raster_state(ctx, fbo, polygon_mode, state: tuple, current: Optional[tuple]) -> None:
+def apply_raster_state(ctx, fbo, polygon_mode, state: RasterState, current: Optional[RasterState]) -> None:
     """Set the GL state of raster_state() that differs from `current` (None: unknown, set all)."""
-    cull, depth, zwrite, fill, provoking = state
-    if current is None or current[0] != cull:
+    cull, depth, zwrite, fill, provoking = state.cull, state.depth, state.zwrite, state.fill, state.provoking
+    if current is None or current.cull != cull:
         if cull is None:
             ctx.disable(moderngl.CULL_FACE)
         else:
             ctx.enable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
             ctx.cull_face = cull
-    if current is None or current[1] != depth:
+    if current is None or current.depth != depth:
         if depth is None:
             ctx.disable(moderngl.DEPTH_TEST)
         else:
             ctx.enable(moderngl.DEPTH_TEST)
             ctx.depth_func = depth
-    if current is None or current[2] != zwrite:
+    if current is None or current.zwrite != zwrite:
         fbo.depth_mask = zwrite
-    if current is None or current[3] != fill:
+    if current is None or current.fill != fill:
         polygon_mode(GL_FRONT_AND_BACK, fill)
-    if current is None or current[4] != provoking:
+    if current is None or current.provoking != provoking:
         ctx.provoking_vertex = provoking
 
 
@@ -227,13 +236,20 @@ def render_with_coverage(render, scene: Scene) -> tuple:
 
 
 @dataclasses.dataclass
+class UniformBuffer:
+    """One uniform block's buffer and the bytes it holds now (written only when they change)."""
+    buffer: moderngl.Buffer
+    data: bytes
+
+
+@dataclasses.dataclass
 class Step:
     """One draw of a plan: everything its replay needs, nothing it must compute."""
     draw: Draw
     vao: moderngl.VertexArray
     mode: int
     count: int                                    # indices (or vertices) to draw: a stream's VAO outlives sizes
-    state: tuple                                  # raster_state()
+    state: RasterState
     blocks: tuple                                 # ((binding, block key, bytes), ...)
     stream: Optional[tuple] = None                # per-draw upload: (vbo, ibo) to refill from draw
     key: Optional[VariantKey] = None              # the variant vao.program compiles
@@ -261,7 +277,7 @@ class Renderer:
         self._static: dict = {}            # id(draw) -> (draw, (vbo, ibo)): static buffers
         self._streams: list = []           # per-draw upload: one (vbo, ibo) per position in the frame
         self._vaos: dict = {}              # (program, vbo, ibo) GL names -> VertexArray
-        self._blocks: dict = {}            # block key -> [uniform buffer, the bytes it holds]
+        self._blocks: dict = {}            # block key -> UniformBuffer
         self._frame = (None, [])           # (scene, its draws) when draw_frame is given no draws
         self._plan: Optional[Plan] = None
         self.make_current()   # the state below belongs to this context, whatever was current before
@@ -325,11 +341,11 @@ class Renderer:
         """The uniform buffer `key`, holding `data` (written only when it held something else)."""
         entry = self._blocks.get(key)
         if entry is None:
-            entry = self._blocks[key] = [self.ctx.buffer(data), data]
-        elif entry[1] != data:
-            entry[0].write(data)
-            entry[1] = data
-        return entry[0]
+            entry = self._blocks[key] = UniformBuffer(self.ctx.buffer(data), data)
+        elif entry.data != data:
+            entry.buffer.write(data)
+            entry.data = data
+        return entry.buffer
 
     def _bind_blocks(self, blocks, bound: Optional[dict] = None) -> None:
         """Bind each (binding, key, bytes); `bound`: what this frame bound so far (skip the same again)."""
@@ -502,9 +518,9 @@ class Renderer:
             apply_raster_state(ctx, fbo, self._polygon_mode, step.state, current)
             current = step.state
             step.vao.render(step.mode, vertices=step.count)
-        if current is not None and current[3] != POLYGON_MODES["solid"]:
+        if current is not None and current.fill != POLYGON_MODES["solid"]:
             self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
-        if current is not None and current[4] != moderngl.FIRST_VERTEX_CONVENTION:
+        if current is not None and current.provoking != moderngl.FIRST_VERTEX_CONVENTION:
             ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
 
     def read(self, scene: Scene) -> np.ndarray:
@@ -568,8 +584,8 @@ class Renderer:
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()
-        for buf, _ in self._blocks.values():
-            buf.release()
+        for entry in self._blocks.values():
+            entry.buffer.release()
         self._blocks.clear()
         for p in self.programs.values():
             p.release()

@@ -68,14 +68,14 @@ def test_uniform_blocks_are_written_only_when_their_bytes_change(fresh):
     draws = frame_draws(scene)
     r.render(scene, upload="static", draws=draws)
     for entry in r._blocks.values():
-        entry[0] = CountingBuffer(entry[0])
+        entry.buffer = CountingBuffer(entry.buffer)
     for _ in range(3):
         r.render(scene, upload="static", draws=draws)
-    assert sum(e[0].writes for e in r._blocks.values()) == 0
+    assert sum(e.buffer.writes for e in r._blocks.values()) == 0
     brighter = replace(scene, lights=tuple(replace(s, light=replace(s.light, diffuse=(1.0, 1.0, 1.0, 1.0)))
                                            for s in scene.lights))
     img = r.render(brighter, upload="static", draws=draws)
-    writes = {k: e[0].writes for k, e in r._blocks.items()}
+    writes = {k: e.buffer.writes for k, e in r._blocks.items()}
     assert sum(w for k, w in writes.items() if k[0] == "lights") >= 1
     assert sum(w for k, w in writes.items() if k[0] == "draw") == 0      # transforms and material: unchanged
     other = Renderer(r.ctx)
