@@ -6,7 +6,7 @@ app.d3d.lights and the shaders, because it exists to check them.
 """
 from __future__ import annotations
 
-from .lighting import shade, vertex_colors, view_lights, view_space
+from .lighting import Surface, shade, vertex_colors, view_lights, view_space
 from .render import estimate_bytes, render
 
-__all__ = ["render", "estimate_bytes", "vertex_colors", "shade", "view_lights", "view_space"]
+__all__ = ["render", "estimate_bytes", "vertex_colors", "shade", "Surface", "view_lights", "view_space"]

@@ -125,16 +125,23 @@ def _normalize3(v) -> np.ndarray:
     return out
 
 
-def shade(P: np.ndarray, N: np.ndarray, color1: Optional[np.ndarray], color2: Optional[np.ndarray],
-          fvf: FVF, state: RenderState, material: Material, lights: Sequence[ViewLight]) -> tuple:
-    """colour0 and colour1 (each (n, 4) float64, saturated) at view-space points P with normals N.
+@dataclass(frozen=True)
+class Surface:
+    """What is lit: n view-space points P with normals N (used exactly as given: the caller normalises
+    them when NORMALIZENORMALS says so), and their vertex diffuse and specular colours as RGBA floats
+    (None when the format lacks them). Per vertex, or per fragment (interpolated) for PERPIXEL."""
+    P: np.ndarray
+    N: np.ndarray
+    color1: Optional[np.ndarray] = None
+    color2: Optional[np.ndarray] = None
 
-    `color1`/`color2` are the vertex diffuse/specular as RGBA floats (None when the format lacks them);
-    N is used exactly as given (the caller normalises it when NORMALIZENORMALS says so).
-    """
-    P, N = _rows(P, 3), _rows(N, 3)
+
+def shade(surface: Surface, fvf: FVF, state: RenderState, material: Material,
+          lights: Sequence[ViewLight]) -> tuple:
+    """colour0 and colour1 (each (n, 4) float64, saturated) of `surface` lit by `lights`."""
+    P, N = _rows(surface.P, 3), _rows(surface.N, 3)
     n = P.shape[1]
-    color1, color2 = _rows(color1, 4), _rows(color2, 4)
+    color1, color2 = _rows(surface.color1, 4), _rows(surface.color2, 4)
     vertex_spec = color2 if color2 is not None else np.zeros((4, n))
     if not state.lighting:
         c0 = color1 if color1 is not None else np.ones((4, n))
@@ -220,4 +227,4 @@ def vertex_colors(scene, draw, lights: Optional[list] = None) -> tuple:
         P, N = np.zeros((len(pos), 3)), np.zeros((len(pos), 3))
     else:
         P, N = view_space(pos, nrm, draw.world, scene.view, state.normalizenormals)
-    return shade(P, N, c1, c2, draw.fvf, state, scene.material, lights)
+    return shade(Surface(P, N, c1, c2), draw.fvf, state, scene.material, lights)

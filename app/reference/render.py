@@ -16,7 +16,7 @@ import numpy as np
 from .. import d3d
 from ..scene import frame_draws
 from . import raster
-from .lighting import safe_normalize, shade, vertex_colors, vertex_inputs, view_lights, view_space
+from .lighting import Surface, safe_normalize, shade, vertex_colors, vertex_inputs, view_lights, view_space
 
 
 def to_unorm8(c: np.ndarray, overwrite: bool = False) -> np.ndarray:
@@ -177,7 +177,7 @@ def _fragment_colors(scene, draw, layout, values, lights) -> np.ndarray:
     if "color" in v:
         return to_unorm8(v["color"], overwrite=True)
     N = safe_normalize(v["N"]) if state.normalizenormals else v["N"]
-    c0, c1 = shade(v["P"], N, v.get("color1"), v.get("color2"), draw.fvf, state, scene.material, lights)
+    c0, c1 = shade(Surface(v["P"], N, v.get("color1"), v.get("color2")), draw.fvf, state, scene.material, lights)
     return to_unorm8(output_color(c0, c1, state.specularenable), overwrite=True)
 
 
