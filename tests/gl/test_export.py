@@ -83,7 +83,7 @@ MEMBER_WORDS = {"float": (1, 0), "vec2": (2, 0), "vec4": (4, 0), "int": (1, 0), 
 
 
 @pytest.fixture(scope="module")
-def fresh(renderer):
+def own_context(renderer):
     """A second llvmpipe context of its own: nothing compiled or set by the renderer is in it."""
     ctx = create_context(backend="egl", device="software")
     assert ctx is not renderer.ctx
@@ -156,23 +156,23 @@ def introspect(ctx, glo: int) -> dict:
 
 
 @pytest.mark.parametrize("name", SHIPPED + ["fills"])
-def test_files_compile_alone_with_the_layout_variants_json_states(renderer, fresh, tmp_path, name):
+def test_files_compile_alone_with_the_layout_variants_json_states(renderer, own_context, tmp_path, name):
     """Catches a file that is not the whole compiled string (no #version, #defines or lighting library:
     it would not compile alone), attribute names or sizes variants.json gets wrong, and block members,
     offsets, types or sizes that drift from the GLSL declarations (the renderer's word offsets against
     shaders/d3d9_lighting.glsl), since GL itself reports the layout here."""
     manifest, files = written(renderer, scene_path(name, tmp_path), tmp_path)
-    make_current(fresh)
+    make_current(own_context)
     assert manifest["variants"]
     for v in manifest["variants"]:
         vs, fs = files[v["files"]["vertex"]], files[v["files"]["fragment"]]
         assert vs.startswith("#version 330 core\n") and fs.startswith("#version 330 core\n")
         for k, value in v["defines"].items():
             assert f"\n#define {k} {value}\n" in vs and f"\n#define {k} {value}\n" in fs, (v["id"], k)
-        prog = fresh.program(vertex_shader=vs, fragment_shader=fs)
+        prog = own_context.program(vertex_shader=vs, fragment_shader=fs)
         active = {m: prog[m] for m in prog if isinstance(prog[m], moderngl.Attribute)}
         assert {a["name"]: a["size"] for a in v["attributes"]} == {m: a.dimension for m, a in active.items()}
-        layout = introspect(fresh, prog.glo)
+        layout = introspect(own_context, prog.glo)
         assert {b["name"] for b in v["uniform_blocks"]} == set(layout)
         assert sorted(b["binding"] for b in v["uniform_blocks"]) == sorted({b["binding"] for b in v["uniform_blocks"]})
         for b in v["uniform_blocks"]:
@@ -304,7 +304,7 @@ def replay(ctx, manifest: dict, files: dict, draws: list) -> np.ndarray:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED + ["fills"])
-def test_a_porter_redraws_render_from_variants_json_alone(renderer, fresh, tmp_path, name):
+def test_a_porter_redraws_render_from_variants_json_alone(renderer, own_context, tmp_path, name):
     """Catches any drift between what the export says and what render draws: a decoded value or member
     offset that does not re-pack into the block bytes, a raster state named wrongly in GL terms (cull face,
     depth function or mask, polygon mode, provoking vertex), a vertex format or offset that is not the FVF
@@ -314,7 +314,7 @@ def test_a_porter_redraws_render_from_variants_json_alone(renderer, fresh, tmp_p
     out = tmp_path / "glsl"
     out.mkdir()
     manifest, files = written(renderer, path, out)
-    image = replay(fresh, manifest, files, frame_draws(load_scene(path)))
+    image = replay(own_context, manifest, files, frame_draws(load_scene(path)))
     expected = renderer.render(load_scene(path))
     assert len(np.unique(expected.reshape(-1, 4), axis=0)) > 3            # a frame worth comparing
     differ = np.any(image != expected, axis=2)
