@@ -13,8 +13,9 @@ APP = ROOT / "app"
 
 # Pipeline stages, lowest first. A module may import its own stage and any lower one; stages of the
 # same rank are siblings and may not import each other (the reference checks GL, so it must not use it).
-RANK = {"files": 0, "resources": 0, "d3d": 1, "scene": 2, "gl": 3, "reference": 3, "compare": 4,
-        "diagnostics": 4, "bench": 5, "lab": 5, "device": 5, "cli": 6, "exercises": 6, "__main__": 7,
+# plan decides, without GL, what gl then does and diagnostics prints.
+RANK = {"files": 0, "resources": 0, "d3d": 1, "scene": 2, "plan": 3, "gl": 4, "reference": 4, "compare": 5,
+        "diagnostics": 5, "bench": 6, "lab": 6, "device": 6, "cli": 7, "exercises": 7, "__main__": 8,
         "__init__": 0}   # app/__init__.py holds only the version
 
 
@@ -104,3 +105,15 @@ def test_only_the_reader_parses_toml():
     users = {p.name for p in (APP / "scene").rglob("*.py")
              if "tomllib" in {t.split(".")[0] for t, _, _ in imports(p)}}
     assert users == {"reader.py"}
+
+
+def app_imports(folder) -> set:
+    """The app stages the modules of app/<folder> import."""
+    return {stage(t) for p in (APP / folder).rglob("*.py") for t, _, _ in imports(p)
+            if t == "app" or t.startswith("app.")}
+
+
+def test_the_reference_is_independent_of_the_planning_stage():
+    """The reference checks what GL draws, so it takes none of the plan's decisions either (a light the
+    plan wrongly culls must still light the reference's frame)."""
+    assert "plan" not in app_imports("reference")

@@ -1,4 +1,4 @@
-"""What the legacy path (GL's fixed function, app/gl/legacy.py) loses against D3D9, per draw.
+"""What the legacy path (GL's fixed function, app/plan/legacy.py) loses against D3D9, per draw.
 
 `losses(scene, draw)` names each D3D9 state the glLight port approximates or drops for that draw, and
 only where it changes this frame: a Range that no vertex of the draw lies beyond, or a spot cone that
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import d3d
-from ..gl.legacy import GL_NAMES, MAX_SHININESS, gl_lights, legacy_draw
+from ..plan.legacy import GL_NAMES, MAX_SHININESS, gl_lights, legacy_draw
 from ..scene import Draw, Scene
 from .caveats import SOURCE_NAMES, fmt, fmt_vec, rgb_zero, used_vertices, view_positions
 

@@ -1,7 +1,7 @@
 """The legacy renderer: the scene drawn by GL's own fixed-function lighting, as the obvious port does.
 
 A second, deliberately naive renderer beside app/gl/renderer.py. It issues the mapping of
-app/gl/legacy.py through PyOpenGL (glLightfv, glMaterialfv, glLightModel, glShadeModel,
+app/plan/legacy.py through PyOpenGL (glLightfv, glMaterialfv, glLightModel, glShadeModel,
 glColorMaterial, the client-state pointers) in its own compatibility-profile context
 (contexts.create_compat_context), while moderngl, attached to that context, keeps the framebuffer, the
 cull/depth/fill states and the read-back the GLSL renderer uses. So the two paths differ only in
@@ -23,7 +23,7 @@ import numpy as np
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
 from .contexts import ContextError, make_current
-from .legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
+from ..plan.legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
 from .renderer import (apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame,
                        release_framebuffer, render_with_coverage)
 

@@ -1,4 +1,4 @@
-"""The legacy path: GL's fixed-function pipeline as the obvious D3D9 port uses it (app/gl/legacy.py).
+"""The legacy path: GL's fixed-function pipeline as the obvious D3D9 port uses it (app/plan/legacy.py).
 
 What is shown here:
 - every shipped scene renders through glLight & co without a GL error, covering the pixels the GLSL
@@ -31,7 +31,7 @@ from app.compare.agreement import COVERAGE_TOLERANCE
 from app.d3d import FVF
 from app.diagnostics import explain
 from app.diagnostics.legacy import losses
-from app.gl import legacy as L
+from app.plan import legacy as L
 from app.gl.contexts import ContextError, create_compat_context, make_current
 from app.resources import ROOT, shipped_scenes
 from app.scene import frame_draws, load_scene, parse_scene
