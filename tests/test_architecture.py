@@ -14,8 +14,9 @@ APP = ROOT / "app"
 # Pipeline stages, lowest first. A module may import its own stage and any lower one; stages of the
 # same rank are siblings and may not import each other (the reference checks GL, so it must not use it).
 # plan decides, without GL, what gl then does and diagnostics prints.
-RANK = {"files": 0, "resources": 0, "d3d": 1, "scene": 2, "plan": 3, "gl": 4, "reference": 4, "compare": 5,
-        "diagnostics": 5, "bench": 6, "lab": 6, "device": 6, "cli": 7, "exercises": 7, "__main__": 8,
+RANK = {"files": 0, "resources": 0, "args": 0, "d3d": 1, "scene": 2, "plan": 3, "gl": 4, "reference": 4,
+        "compare": 5, "diagnostics": 5, "bench": 6, "lab": 6, "device": 6, "cli": 7, "exercises": 7,
+        "__main__": 8, "d3d9gl": 9,     # the public import name: d3d9gl.X is app.X, whatever X is
         "__init__": 0}   # app/__init__.py holds only the version
 
 

@@ -35,7 +35,11 @@ class ViewLight:
 
 
 def view_lights(lights: Sequence, view: np.ndarray) -> list:
-    """The enabled lights of a scene (LightSlot or Light) in view space, in index order."""
+    """The enabled lights of a scene (LightSlot or Light) in view space, in index order. A light that View
+    takes out of float32 range is lit as D3D9 computes it (the spec's "Lights that leave float range in
+    view space"): a direction that becomes zero or overflows is L = 0, kept as a zero direction (a
+    directional light keeps its ambient term, a spot's rho = 0 is outside its cone); a point or spot
+    light whose position overflows is beyond any Range, so it is left out."""
     out = []
     view = np.asarray(view, dtype=np.float64)
     for item in lights:
@@ -44,9 +48,13 @@ def view_lights(lights: Sequence, view: np.ndarray) -> list:
                 continue
             item = item.light
         lt: Light = item
-        pos = np.append(np.asarray(lt.position, np.float64), 1.0) @ view
-        direction = np.append(np.asarray(lt.direction, np.float64), 0.0) @ view
-        direction = safe_normalize(direction[None, :3])[0]
+        with np.errstate(over="ignore", invalid="ignore"):
+            pos = np.append(np.asarray(lt.position, np.float64), 1.0) @ view
+            direction = np.append(np.asarray(lt.direction, np.float64), 0.0) @ view
+        if lt.type != "directional" and not np.all(np.abs(pos[:3]) <= d3d.FLT_MAX):
+            continue                     # beyond any Range: adds nothing
+        direction = direction[:3] if np.all(np.abs(direction[:3]) <= d3d.FLT_MAX) else np.zeros(3)
+        direction = safe_normalize(direction[None, :])[0]
         out.append(ViewLight(type=lt.type, diffuse=np.asarray(lt.diffuse, np.float64),
                              specular=np.asarray(lt.specular, np.float64),
                              ambient=np.asarray(lt.ambient, np.float64), position=pos[:3],
@@ -218,13 +226,13 @@ def vertex_inputs(draw) -> tuple:
 def vertex_colors(scene, draw, lights: Optional[list] = None) -> tuple:
     """(colour0, colour1), each (N, 4) float64, for every vertex of `draw` as D3D9's vertex pipeline
     computes them (the values the GL renderer's transform feedback should reproduce)."""
-    state = draw.render_state
+    state, at = draw.render_state, scene.state_at(draw)     # View, material, lights in force at the draw
     if lights is None:
-        lights = view_lights(scene.lights, scene.view)
+        lights = view_lights(at.lights, at.view)
     pos, nrm, c1, c2 = vertex_inputs(draw)
     if draw.fvf.rhw:      # D3DFVF_XYZRHW: never lit, whatever LIGHTING says
         state = replace(state, lighting=False)
         P, N = np.zeros((len(pos), 3)), np.zeros((len(pos), 3))
     else:
-        P, N = view_space(pos, nrm, draw.world, scene.view, state.normalizenormals)
-    return shade(Surface(P, N, c1, c2), draw.fvf, state, scene.material, lights)
+        P, N = view_space(pos, nrm, draw.world, at.view, state.normalizenormals)
+    return shade(Surface(P, N, c1, c2), draw.fvf, state, at.material, lights)

@@ -96,7 +96,9 @@ class Reader:
             raise self.err(table, key, f"must be an array of tables ([[{key}]]), got {tname(v)}")
         return v
 
-    def number(self, t, key, table, default=None, *, lo=None, hi=None, lo_open=False, required=False):
+    def number(self, t, key, table, default=None, *, lo=None, hi=None, lo_open=False, required=False,
+               unit: str = ""):
+        """A finite float32 number in [lo, hi]; `unit` ("radians") is said with the bounds it breaks."""
         if key not in t:
             if required:
                 raise self.err(table, key, "required")
@@ -109,10 +111,11 @@ class Reader:
             raise self.err(table, key, f"must be a finite number, got {v}")
         if abs(v) > d3d.FLT_MAX:
             raise self.err(table, key, f"must fit a 32-bit float (|x| <= {d3d.FLT_MAX:.6g}), got {v:g}")
+        u = f" {unit}" if unit else ""
         if lo is not None and (v <= lo if lo_open else v < lo):
-            raise self.err(table, key, f"must be {'>' if lo_open else '>='} {lo:g}, got {v:g}")
+            raise self.err(table, key, f"must be {'>' if lo_open else '>='} {lo:g}{u}, got {v:g}{u}")
         if hi is not None and v > hi:
-            raise self.err(table, key, f"must be <= {hi:g}, got {v:g}")
+            raise self.err(table, key, f"must be <= {hi:g}{u}, got {v:g}{u}{degrees_hint(v, unit)}")
         return v
 
     def integer(self, t, key, table, default=None, *, lo=None, hi=None):
@@ -179,7 +182,7 @@ class Reader:
         if not (isinstance(v, list) and len(v) == 4 and all(isinstance(r, list) and len(r) == 4 for r in v)):
             raise self.err(table, key, "must be 4 rows of 4 numbers (D3DMATRIX order, translation in row 4)")
         rows = [self.vector({f"{key}[{i}]": row}, f"{key}[{i}]", table, 4) for i, row in enumerate(v)]
-        return np.array(rows, dtype=np.float64)
+        return np.array(rows, dtype=np.float32).astype(np.float64)   # a D3DMATRIX is 16 float32s
 
     def array(self, t, key, table, n_per, required=False):
         """An array of n_per-vectors as float64 (N, n_per)."""
@@ -240,10 +243,16 @@ def as_float(x) -> float:
         return math.copysign(math.inf, x)
 
 
+def degrees_hint(v: float, unit: str) -> str:
+    """'; that looks like degrees (...)' for an angle in radians that only makes sense as degrees."""
+    if unit == "radians" and v > 2.0 * math.pi:
+        return f"; that looks like degrees: D3DLIGHT9's angles are radians ({v:g}° = {math.radians(v):.6g} radians)"
+    return ""
+
+
 def fits_f32(m) -> bool:
     """Every entry finite and representable as a 32-bit float (what the GPU receives)."""
-    m = np.asarray(m, dtype=np.float64)
-    return bool(np.all(np.isfinite(m)) and np.all(np.abs(m) <= d3d.FLT_MAX))
+    return d3d.fits_float32(m)
 
 
 def short(v) -> str:

@@ -581,7 +581,125 @@ def perpixel_normal_interpolation():
          pixels=[byte(0.6), 0, 0, 255], mask=inside, channels=(0,))
 
 
-for build in (directional, lights_move_with_view, default_light, point_attenuation, specular_is_attenuated,
+def lights_lost_in_view():
+    # Lights that SetLight accepts but that View takes out of float range (the scene format's "Lights
+    # that leave float range in view space"): lit as D3D9 computes them, never an error, never a NaN.
+    # SWAP_ZW is a View that sends z to w and w to z: invertible as a 4x4 (so normals are carried: M is
+    # its own inverse-transpose, upper-left 3x3 diag(1, 1, 0)), but a direction along z, (0, 0, 1, 0),
+    # becomes (0, 0, 0, 1): nothing left of it in view space. A vertex at (x, y, 2) lands at
+    # P = (x, y, 1)/2. The control light shines along -x (L = +x in view space too).
+    swap_zw = [[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0], [0, 0, 1.0, 0]]
+    control = {"type": "directional", "diffuse": [0.5, 0.5, 0.5, 1.0], "direction": [-1.0, 0.0, 0.0]}
+    pts = points([[0.1, 0.2, 2.0], [-0.1, 0.3, 2.0], [0.2, -0.2, 2.0]],
+                 [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    # Directional without direction: L = 0, so N·L = 0 (no diffuse) and no specular (it needs N·L > 0),
+    # but Atten = 1 and its ambient adds: colour0 = Ca·La + Cd·(control's Ld·N·L) = 0.2 + 0.5·(1, 0, 1).
+    lost = {"type": "directional", "diffuse": [0.9, 0.9, 0.9, 1.0], "specular": [1.0, 1.0, 1.0, 1.0],
+            "ambient": [0.2, 0.2, 0.2, 1.0], "direction": [0.0, 0.0, 1.0]}
+    mat = {"diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [1.0, 1.0, 1.0, 1.0], "specular": [1.0, 1.0, 1.0, 1.0]}
+    case("directional-direction-lost-in-view",
+         scene(pts, [lost, control], mat, {"specularenable": True}, transform={"view": swap_zw}),
+         expect(0, [[0.7, 0.7, 0.7, 1], [0.2, 0.2, 0.2, 1], [0.7, 0.7, 0.7, 1]], [[0, 0, 0]] * 3))
+    # Overflow rather than zero: View scales by 1e30 (World by 1e-30 so that World·View is the identity
+    # for the geometry, normals included), and a Direction of (0, 0, 1e10) becomes (0, 0, 1e40), beyond
+    # float32: L = 0 as above. (Normalised in float64 it would be a fine (0, 0, 1): N·L = 1 for the
+    # normal facing the eye, 0.9 more diffuse.)
+    huge = dict(lost, direction=[0.0, 0.0, 1e10])
+    pts_face = points([[0.1, 0.2, Z], [0.1, 0.2, Z], [0.1, 0.2, Z]], [FACE, [1.0, 0.0, 0.0], FACE])
+    case("directional-direction-overflows-in-view",
+         scene(pts_face, [huge, control], mat, {"specularenable": True},
+               transform={"world": (np.identity(4) * 1e-30 + np.diag([0, 0, 0, 1 - 1e-30])).tolist(),
+                          "view": (np.identity(4) * 1e30 + np.diag([0, 0, 0, 1 - 1e30])).tolist()}),
+         expect(0, [[0.2, 0.2, 0.2, 1], [0.7, 0.7, 0.7, 1], [0.2, 0.2, 0.2, 1]], [[0, 0, 0]] * 3))
+    # A spot without direction: rho = dot(-L, 0) = 0 <= cos(phi/2) (phi <= pi), so Spot = 0 and it adds
+    # nothing, not even its ambient (which would be 0.3·Atten here: the spot sits at (0, 0, 1) in view
+    # space, well inside its Range). Only the control's diffuse is left.
+    spot = {"type": "spot", "diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [0.3, 0.3, 0.3, 1.0],
+            "position": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0], "range": 100.0, "attenuation0": 1.0,
+            "theta": 1.0, "phi": 2.0}
+    case("spot-direction-lost-in-view", scene(pts, [spot, control], mat, transform={"view": swap_zw}),
+         expect(0, [[0.5, 0.5, 0.5, 1], [0, 0, 0, 1], [0.5, 0.5, 0.5, 1]]))
+    # View scales by 2: a light at x = 3e38 lands at 6e38, beyond float32 (FLT_MAX 3.4e38), so beyond
+    # any Range: it adds nothing, ambient included. Only Ca·Ga is left: 0x40/255 per channel, 64 as a byte.
+    scale2 = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 2.0, 0], [0, 0, 0, 1.0]]
+    far = {"diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [0.5, 0.5, 0.5, 1.0], "position": [3e38, 0.0, 0.0],
+           "range": 1000.0, "attenuation0": 1.0}
+    lights = [dict(far, type="point"), dict(far, type="spot", direction=[-1.0, 0.0, 0.0], theta=1.0, phi=2.0)]
+    ga = 0x40 / 255
+    for i, light in enumerate(lights):
+        case(f"{light['type']}-position-overflows-in-view",
+             scene(quad(FACE, z=0.25), [light], mat, {"ambient": 0xFF404040}, transform={"view": scale2}),
+             expect(0, [[ga, ga, ga, 1.0]] * 4), pixels=[64, 64, 64, 255])
+
+
+# --- state that changes between draws -----------------------------------------------------------
+
+SUN = {"type": "directional", "diffuse": [1.0, 1.0, 1.0, 1.0], "direction": [0.0, 0.0, 1.0]}
+HALF = {"diffuse": [0.5, 0.5, 0.5, 1.0]}
+LEFT_QUAD = [[-1.0, -1.0, Z], [-1.0, 1.0, Z], [0.0, 1.0, Z], [0.0, -1.0, Z]]
+RIGHT_QUAD = [[0.0, -1.0, Z], [0.0, 1.0, Z], [1.0, 1.0, Z], [1.0, -1.0, Z]]
+
+
+def halves(left: dict, right: dict):
+    """Two quads, the left and the right half of the frame, N facing the eye."""
+    return [draw(q, [FACE] * 4, indices=QUAD_INDICES, **extra) for q, extra in ((LEFT_QUAD, left), (RIGHT_QUAD, right))]
+
+
+def left_right_pixels(left, right):
+    return image(H, W, lambda r, c: [np.where(c < W // 2, left[k], right[k]) for k in range(4)])
+
+
+def per_draw_material():
+    # The sun on N = -z: N·L = 1, colour0 = Ce + Cd·Ld. Left: the frame's material, Cd = 0.5 grey.
+    # Right: its own [draw.material], Cd = (1, 0, 0), Ce = (0, 0, 0.25): (1, 0, 0.25); alpha = Cd.a.
+    mat = {"diffuse": [1.0, 0.0, 0.0, 1.0], "emissive": [0.0, 0.0, 0.25, 0.0]}
+    sc = scene(halves({}, {"material": mat}), [SUN], HALF)
+    case("per-draw-material", sc, expect(0, [[0.5, 0.5, 0.5, 1.0]] * 4), expect(1, [[1.0, 0.0, 0.25, 1.0]] * 4),
+         pixels=left_right_pixels([128, 128, 128, 255], [255, 0, 64, 255]))
+
+
+def per_draw_light_off():
+    # Light 0 is off for the right quad only (LightEnable for that draw): it keeps nothing but the
+    # material's alpha; the left quad is lit as the frame says (0.5 grey).
+    sc = scene(halves({}, {"light": [{"index": 0, "enabled": False}]}), [SUN], HALF)
+    case("per-draw-light-off", sc, expect(0, [[0.5, 0.5, 0.5, 1.0]] * 4), expect(1, [[0.0, 0.0, 0.0, 1.0]] * 4),
+         pixels=left_right_pixels([128, 128, 128, 255], [0, 0, 0, 255]))
+
+
+def per_draw_set_light():
+    # A SetLight for the right draw only: slot 0 becomes a green sun there (enabled by default).
+    green = {"index": 0, **SUN, "diffuse": [0.0, 1.0, 0.0, 1.0]}
+    sc = scene(halves({}, {"light": [green]}), [SUN], WHITE)
+    case("per-draw-set-light", sc, expect(0, [[1.0, 1.0, 1.0, 1.0]] * 4), expect(1, [[0.0, 1.0, 0.0, 1.0]] * 4))
+
+
+def per_draw_view_moves_its_lights():
+    # Both draws are the left quad; the second has its own View, a half turn about y then 1 along z:
+    # x -> -x (the right half), z = 0.5 -> 0.5. Its normals turn to +z, and so must the sun (Direction
+    # (0, 0, 1) -> (0, 0, -1), L = +z): N·L = 1, lit like the first. Lights moved by the frame's View
+    # instead would leave L = -z against N = +z: black.
+    view = rot_y(math.pi)
+    view[3, :3] = (0.0, 0.0, 1.0)
+    quads = [draw(LEFT_QUAD, [FACE] * 4, indices=QUAD_INDICES, **extra) for extra in ({}, {"view": view.tolist()})]
+    sc = scene(quads, [SUN], HALF, {"cullmode": "none"})
+    case("per-draw-view-moves-its-lights", sc, expect(0, [[0.5, 0.5, 0.5, 1.0]] * 4),
+         expect(1, [[0.5, 0.5, 0.5, 1.0]] * 4), pixels=left_right_pixels([128, 128, 128, 255], [128, 128, 128, 255]))
+
+
+def spot_phi_pi_is_float32():
+    # D3D9 holds Phi as a float32: float32(pi) = 3.14159274 > pi, cos(Phi/2) = -4.371139e-8. A vertex at
+    # rho = 0 (beside the light, N facing it) is inside the cone (rho > cos(Phi/2)): with Theta = Phi a hard
+    # edge, Spot = 1. The double pi would put it outside (cos = +6.1e-17 > 0 = rho): black.
+    light = {"type": "spot", "diffuse": [1.0, 1.0, 1.0, 1.0], "position": [0.0, 0.0, 0.0],
+             "direction": [0.0, 0.0, 1.0], "range": 10.0, "attenuation0": 1.0, "theta": math.pi, "phi": math.pi,
+             "falloff": 1.0}
+    # vertex at (1, 0, 0), N = (-1, 0, 0) toward the light: L = (-1, 0, 0), rho = dot(-L, +z) = 0, N·L = 1
+    case("spot-phi-pi-is-float32", scene(points([[1.0, 0.0, 0.0]], [[-1.0, 0.0, 0.0]]), [light], WHITE),
+         expect(0, [[1.0, 1.0, 1.0, 1.0]] * 3))
+
+
+for build in (lights_lost_in_view, per_draw_material, per_draw_light_off, per_draw_set_light, per_draw_view_moves_its_lights,
+              spot_phi_pi_is_float32, directional, lights_move_with_view, default_light, point_attenuation, specular_is_attenuated,
               range_hard_cut, spot_cone, spot_theta_equal_phi, eight_lights, material_equation, no_lights,
               default_material, half_grey_rounds_up, lights_sum_before_saturating, material_sources, lighting_off,
               specularenable, specular_models, localviewer, power_zero, normalizenormals, no_normal,

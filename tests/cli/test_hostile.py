@@ -91,7 +91,9 @@ def test_output_that_is_the_scene_is_refused(tmp_path, lit_scene, capsys, comman
         out = tmp_path / "hard.png"
         os.link(lit_scene, out)
     rc, _, err = run(command, lit_scene, "-o", out, capsys=capsys)
-    assert rc == 2 and "is the input" in one_error_line(err)
+    # a .toml name is no image name: refused for that first, before the scene is read
+    why = "cannot write a .toml image" if out.suffix == ".toml" else "is the input"
+    assert rc == 2 and why in one_error_line(err)
     assert lit_scene.read_bytes() == before
 
 
@@ -253,15 +255,39 @@ def test_height_map_bomb_is_refused_from_its_header(tmp_path, side, words):
     assert "DecompressionBomb" not in p.stderr and not (tmp_path / "x.png").exists()
 
 
-@pytest.mark.parametrize("mode", ["RGB", "RGBA", "P", "RGB16"])
-def test_colour_height_maps_are_refused(tmp_path, capsys, mode):
+@pytest.mark.parametrize("mode, words", [("RGB", "an RGB colour"), ("RGBA", "an RGBA colour"),
+                                         ("P", "a paletted colour"), ("RGB16", "an RGB colour"),
+                                         ("LA", "a grayscale-with-alpha")])
+def test_colour_height_maps_are_refused(tmp_path, capsys, mode, words):
+    """In words, not Pillow's mode letters (bug: "is a P image", "is a LA image")."""
     if mode == "RGB16":
         png16_rgb(tmp_path / "h.png", np.full((9, 9, 3), 40000, np.uint16))
+    elif mode == "P":
+        im = Image.new("P", (9, 9))
+        im.putpalette([255, 0, 0, 0, 255, 0])      # red and green entries: a colour palette
+        im.save(tmp_path / "h.png")
     else:
         Image.new(mode, (9, 9)).save(tmp_path / "h.png")
     rc, _, err = run("explain", heightmap_scene(tmp_path), capsys=capsys)
     line = one_error_line(err)
-    assert rc == 2 and "[heightfield] image" in line and "must be grayscale" in line
+    assert rc == 2 and "[heightfield] image" in line and f"is {words} image; a height map must be grayscale" in line
+
+
+def test_one_bit_and_grey_palette_height_maps_read_as_the_grayscale_they_are(tmp_path):
+    """A 1-bit image is heights 0 and 1; a paletted image whose entries are greys is those greys (bug:
+    both refused as "a 1 image" / "a P image", though they show nothing but grey)."""
+    from app.scene.heightfield import read_heightmap
+    bits = np.zeros((3, 4), bool)
+    bits[1, 2] = True
+    Image.fromarray(bits).save(tmp_path / "bits.png")
+    assert Image.open(tmp_path / "bits.png").mode == "1"
+    np.testing.assert_array_equal(read_heightmap(tmp_path / "bits.png"), bits.astype(float))
+    im = Image.new("P", (2, 2))
+    im.putpalette([0, 0, 0, 51, 51, 51, 255, 255, 255])     # black, 20% grey, white
+    im.putdata([0, 1, 2, 1])
+    im.save(tmp_path / "grey.png")
+    assert Image.open(tmp_path / "grey.png").mode == "P"
+    np.testing.assert_allclose(read_heightmap(tmp_path / "grey.png"), [[0.0, 0.2], [1.0, 0.2]])
 
 
 @pytest.mark.slow
@@ -369,8 +395,8 @@ def test_16_bit_mid_grey_against_white_differs_at_16_bits(tmp_path, capsys):
     gray16(tmp_path / "white.png", 65535)
     rc, out, _ = run("diff", tmp_path / "grey.png", tmp_path / "white.png", "-o", tmp_path / "d.png",
                      capsys=capsys)
-    assert rc == 1 and out.strip() == ("max difference: 32767, differing pixels: 48 "
-                                       "(compared at 16 bits per channel)")
+    assert rc == 1 and out.splitlines() == ["max difference: 32767, differing pixels: 48 "
+                                            "(compared at 16 bits per channel)", f"heat map -> {tmp_path / 'd.png'} (8x6)"]
     heat = np.asarray(Image.open(tmp_path / "d.png"))
     # 128 levels at 8 bits: past yellow (16) towards white, never the grey of "no difference"
     assert heat.dtype == np.uint8 and np.all(heat[..., :2] == 255) and np.all(heat[..., 2] > 0)
