@@ -229,15 +229,23 @@ def test_up_data_is_copied_at_the_call(dev):
     assert left_right(dev.Present()) == ((0x33, 0x66, 0x99, 0xFF), (0, 0, 0, 255))
 
 
-def test_each_draw_keeps_the_world_at_its_call(dev):
+@pytest.mark.parametrize("transform", [d3d9.D3DTS_WORLD, d3d9.D3DTS_VIEW], ids=["world", "view"])
+def test_each_draw_keeps_the_transform_at_its_call(dev, tmp_path, renderer, transform):
+    """The same quad drawn twice, World (or View) moving it right in between: it shows in both halves,
+    and the saved scene file renders the same pixels, with a View of its own only for the draw whose
+    View changed. Catches a draw that takes the transform in force at EndScene or Present."""
     dev.SetRenderState(d3d9.D3DRS_LIGHTING, d3d9.FALSE)
     v = quad(XYZ_DIFFUSE, LEFT, diffuse=0xFF00FF00)
     dev.BeginScene()
     draw(dev, v, XYZ_DIFFUSE)
-    dev.SetTransform(d3d9.D3DTS_WORLD, d3d9.D3DXMatrixTranslation(1.0, 0.0, 0.0))
+    dev.SetTransform(transform, d3d9.D3DXMatrixTranslation(1.0, 0.0, 0.0))
     draw(dev, v)
     dev.EndScene()
-    assert left_right(dev.Present()) == ((0, 255, 0, 255), (0, 255, 0, 255))
+    image = dev.Present()
+    assert left_right(image) == ((0, 255, 0, 255), (0, 255, 0, 255))
+    loaded = saved_renders_the_same(dev, image, tmp_path, renderer)
+    if transform == d3d9.D3DTS_VIEW:
+        assert loaded.items[0].view is None and loaded.items[1].view is not None
 
 
 def emissive(r, g, b):
@@ -276,21 +284,6 @@ def test_lights_changing_between_draws(dev, tmp_path, renderer):
     assert left_right(image) == ((0, 255, 0, 255), (0, 0, 0, 255))
     loaded = saved_renders_the_same(dev, image, tmp_path, renderer)
     assert [s.enabled for s in loaded.state_at(loaded.items[1]).lights] != [s.enabled for s in loaded.lights]
-
-
-def test_view_changing_between_draws(dev, tmp_path, renderer):
-    """The same quad drawn under two Views: View moves it, so it shows in both halves."""
-    dev.SetRenderState(d3d9.D3DRS_LIGHTING, d3d9.FALSE)
-    v = quad(XYZ_DIFFUSE, LEFT, diffuse=0xFF00FF00)
-    dev.BeginScene()
-    draw(dev, v, XYZ_DIFFUSE)
-    dev.SetTransform(d3d9.D3DTS_VIEW, d3d9.D3DXMatrixTranslation(1.0, 0.0, 0.0))
-    draw(dev, v)
-    dev.EndScene()
-    image = dev.Present()
-    assert left_right(image) == ((0, 255, 0, 255), (0, 255, 0, 255))
-    loaded = saved_renders_the_same(dev, image, tmp_path, renderer)
-    assert loaded.items[0].view is None and loaded.items[1].view is not None
 
 
 def test_clear_after_draws_replaces_them(dev):
