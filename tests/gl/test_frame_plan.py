@@ -177,9 +177,9 @@ def test_a_frame_with_per_draw_state_still_replays_its_plan(fresh, monkeypatch):
     plans = []
     real_plan = r.plan_frame
     monkeypatch.setattr(r, "plan_frame", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
-    writes = [CountingBuffer(entry[0]) for entry in r._blocks.values()]
+    writes = [CountingBuffer(entry.buffer) for entry in r._blocks.values()]
     for entry, counting in zip(r._blocks.values(), writes):
-        entry[0] = counting
+        entry.buffer = counting
     for _ in range(3):
         assert np.array_equal(r.render(scene, upload="static", draws=draws), first)
     assert plans == [] and sum(w.writes for w in writes) == 0
