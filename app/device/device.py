@@ -4,14 +4,12 @@ Set* calls change the device state (checked by the scene loader's own rules, so 
 the state as it was); each Draw*UP call copies its vertices and indices at the call, together with the
 states, transforms, lights and material in force, as one scene-model Draw; Present() turns the frame
 into one Scene (the state most draws share is the frame's, a draw carries its own where it differs) and
-renders it with the same Renderer as `render`. scene() and save_scene() give that Scene and its file.
+renders it with the same Renderer as `render` (screen.py: the context, back buffer and window). scene()
+and save_scene() give that Scene and its file.
 """
 from __future__ import annotations
 
-import ctypes
-import signal
 import sys
-import threading
 import warnings
 from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
@@ -23,14 +21,12 @@ from .. import d3d
 from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
 from ..diagnostics import diagnose
 from ..files import count as count_of
-from ..gl.contexts import (ContextError, GlfwError, create_context, create_window, destroy_window, gl_proc_address,
-                           make_current)
-from ..gl.renderer import Renderer
 from ..scene import Draw, DrawState, Scene, SceneError, Target
 from ..scene.reader import Reader
 from ..scene.sections import (check_rhw, check_world_view, parse_light, parse_material, parse_render_state,
                               parse_target)
 from . import scenefile
+from .screen import Screen
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
 from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
@@ -39,12 +35,6 @@ from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format,
 LIGHT_KEYS = {f.name: f.name.lower() for f in fields(D3DLIGHT9)}
 MATERIAL_KEYS = {f.name: f.name.lower() for f in fields(D3DMATERIAL9)}
 MAX_DWORD = 0xFFFFFFFF
-GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601
-
-_windows_open = 0                  # device windows open: Ctrl+C is the device's while any is (glfw's own
-                                   # lifetime is app/gl/contexts.py's)
-_program_sigint = None             # the SIGINT handler the windows replaced, given back when the last closes
-INTERRUPTED = "error: interrupted (Ctrl+C)"  # what Ctrl+C prints while a window is open, as the CLI does
 
 
 def _digest(value):
@@ -57,29 +47,6 @@ def _digest(value):
     if isinstance(value, (tuple, list)):
         return tuple(_digest(v) for v in value)
     return value
-
-
-def _on_sigint(signum, frame):
-    """Ctrl+C while a window device is open: one line and exit 130, as `python -m app` ends, instead of
-    a traceback from wherever the program was (`with Device(...)` and every `finally` still run)."""
-    print(INTERRUPTED, file=sys.stderr, flush=True)
-    raise SystemExit(130)
-
-
-def _take_sigint() -> None:
-    """With the first window: Ctrl+C is _on_sigint, unless the program has a SIGINT handler of its own."""
-    global _program_sigint
-    if threading.current_thread() is threading.main_thread() \
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        _program_sigint = signal.signal(signal.SIGINT, _on_sigint)
-
-
-def _give_back_sigint() -> None:
-    """With the last window: the handler _take_sigint replaced, if ours is still the one installed."""
-    global _program_sigint
-    if _program_sigint is not None and signal.getsignal(signal.SIGINT) is _on_sigint:
-        signal.signal(signal.SIGINT, _program_sigint)
-    _program_sigint = None
 
 
 def _most_common(values: list, same):
@@ -190,40 +157,16 @@ class Device:
         self._frame_state: Optional[DrawState] = None  # View, Projection, material, lights now in force
         self._draws: list = []                       # the Draws of the frame being recorded
         self._presented: Optional[tuple] = None    # (Frame, its Scene) of the last Present
-        self._window_closed = False
         self._warned: set = set()                    # the diagnostics issued so far: once per device
         self._diagnosed = None                       # the digest of the last frame diagnosed
-        self.window = None                           # the glfw window, for key and mouse callbacks
-        if window:
-            self.window, self.ctx = self._open_window()
-        else:
-            self.ctx = create_context(backend, device)
-        self._renderer = Renderer(self.ctx)
-        make_current(self.ctx)
-        size = (self.width, self.height)
-        self._back = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4)],
-                                          depth_attachment=self.ctx.depth_renderbuffer(size))
+        self._screen = Screen(self.width, self.height, window=window, backend=backend, device=device,
+                              title=title or "d3d9gl device")
+        self.ctx = self._screen.ctx
 
-    def _open_window(self):
-        global _windows_open
-        import glfw
-        try:
-            window, ctx = create_window(self.width, self.height, self.title or "d3d9gl device")
-        except GlfwError as e:
-            raise ContextError(f"no window: {e}") from None
-        _windows_open += 1
-        if _windows_open == 1:
-            _take_sigint()
-
-        def on_key(win, key, scancode, action, mods):      # Esc closes it, as it quits the lab
-            if key == glfw.KEY_ESCAPE and action == glfw.PRESS:
-                glfw.set_window_should_close(win, True)
-        glfw.set_key_callback(window, on_key)
-        self._bind_framebuffer = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(
-            gl_proc_address(ctx, "glBindFramebuffer"))
-        self._blit_framebuffer = ctypes.CFUNCTYPE(None, *[ctypes.c_int] * 8, ctypes.c_uint, ctypes.c_uint)(
-            gl_proc_address(ctx, "glBlitFramebuffer"))
-        return window, ctx
+    @property
+    def window(self):
+        """The glfw window (None without one), for key and mouse callbacks."""
+        return self._screen.window
 
     # --- checking by the scene loader's rules ---------------------------------------------------------
 
@@ -516,7 +459,7 @@ class Device:
         """End the frame and render it: the back buffer as (H, W, 4) uint8 RGBA, top row first. With a
         window it is shown too, and the window's events are handled (see `closed`)."""
         call = "Present"
-        if self._renderer is None:
+        if self._screen.renderer is None:
             raise D3DError(call, "", "the device is closed")
         if self._in_scene:
             raise D3DError(call, "", "inside BeginScene/EndScene: call EndScene first")
@@ -524,13 +467,8 @@ class Device:
         frame = Frame(target=Target(self.width, self.height, *self._clear), draws=tuple(self._draws), state=state,
                       render_state=self._state, world=self._transforms[D3DTS_WORLD])
         scene = frame.scene(self._scene_path())
-        self._renderer.draw_frame(scene, draws=list(scene.items), fbo=self._back)
-        make_current(self.ctx)
-        data = self._back.read(components=4, alignment=1)
-        image = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 4).copy()
+        image = self._screen.present(scene)
         self._presented, self._draws = (frame, scene), []
-        if self.window is not None:
-            self._show()
         self._diagnose(scene)            # last: a warnings filter "error" raises with the frame presented
         return image
 
@@ -549,28 +487,11 @@ class Device:
                 warnings.warn_explicit(line, D3D9Warning, caller.f_code.co_filename, caller.f_lineno,
                                        caller.f_globals.get("__name__"), None, caller.f_globals)
 
-    def _show(self) -> None:
-        """The back buffer onto the window, stretched to its framebuffer and the right way up (GL memory
-        holds D3D's top row first), then the window's events."""
-        import glfw
-        fw, fh = glfw.get_framebuffer_size(self.window)
-        if fw > 0 and fh > 0:                        # not minimised
-            self.ctx.screen.use()
-            self._bind_framebuffer(GL_READ_FRAMEBUFFER, self._back.glo)
-            same = (fw, fh) == (self.width, self.height)
-            self._blit_framebuffer(0, 0, self.width, self.height, 0, fh, fw, 0, GL_COLOR_BUFFER_BIT,
-                                   GL_NEAREST if same else GL_LINEAR)
-            self.ctx.screen.use()
-            glfw.swap_buffers(self.window)
-        glfw.poll_events()
-        if glfw.window_should_close(self.window):
-            self._window_closed = True
-
     @property
     def closed(self) -> bool:
         """True once the user has closed the window (Present keeps rendering and returning frames until
         close()), or once close() was called."""
-        return self._window_closed or self._renderer is None
+        return self._screen.window_closed or self._screen.renderer is None
 
     def _scene_path(self) -> Path:
         return Path(self.title or "device")
@@ -590,22 +511,7 @@ class Device:
     # --- lifetime ------------------------------------------------------------------------------------------
 
     def close(self) -> None:
-        global _windows_open
-        if self._renderer is None:
-            return
-        self._renderer.release()
-        make_current(self.ctx)
-        for a in (*self._back.color_attachments, self._back.depth_attachment, self._back):
-            a.release()
-        self._renderer = None
-        if self.window is not None:
-            destroy_window(self.window)
-            self.window = None
-            _windows_open -= 1
-            if _windows_open == 0:
-                _give_back_sigint()
-        else:
-            self.ctx.release()
+        self._screen.close()
 
     def __enter__(self) -> "Device":
         return self

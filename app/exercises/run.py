@@ -21,7 +21,7 @@ from ..d3d import RenderState
 from ..device import (D3D9Warning, D3DSHADE_FLAT, D3DSHADE_GOURAUD, D3DSHADE_PERPIXEL_EXT, D3DTS_VIEW,
                       D3DXMatrixLookAtLH, Device)
 from ..device.constants import render_state_dword
-from ..device.device import INTERRUPTED
+from ..device.screen import INTERRUPTED
 from ..files import (PathError, check_image_name, check_output, check_output_folder, remove_temporaries, shown,
                      write_image)
 from ..gl.contexts import BACKENDS, ContextError
