@@ -39,6 +39,7 @@ class Shot:
     variants: tuple = ()            # (VariantKey.label, (draw, ...)), first use first
     error: str = ""
     per_draw: tuple = ()            # (draw, what it has of its own: "material", "lights", ...), file order
+    page: str = ""                  # the scene's web page below the folder (shots --web), '' if none
 
 
 def rendered(name: str, scene_file, png: Path, scene, draws, labels) -> Shot:
@@ -91,7 +92,9 @@ def _figure(s: Shot) -> str:
             f"<dt>lights</dt><dd>{e(lights_text(s))}</dd>"
             + (f"<dt>per draw</dt>" + "".join(f"<dd>{e(w)}: its own {e(what)}</dd>" for w, what in s.per_draw)
                if s.per_draw else "") +
-            f"<dt>variants</dt>{variants or '<dd>none</dd>'}</dl></figcaption></figure>")
+            f"<dt>variants</dt>{variants or '<dd>none</dd>'}"
+            + (f'<dt>web</dt><dd><a href="{e(quote(s.page))}">interactive page</a> (WebGL2)</dd>' if s.page else "")
+            + "</dl></figcaption></figure>")
 
 
 def gallery_html(shots, title: str = "shots", note: str = "") -> str:

@@ -1,6 +1,7 @@
 """`render SCENE -o OUT.png` and `shots [SCENE ...] -o DIR`: scene files to PNGs, headless."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from dataclasses import dataclass
@@ -11,6 +12,7 @@ from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
 from .common import (check_image_name, UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
                      make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_image)
+from .web import write_page
 
 
 def register(sub) -> None:
@@ -36,6 +38,8 @@ def register(sub) -> None:
     add_path_arg(s)
     add_size_args(s)
     s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
+    s.add_argument("--web", action="store_true",
+                   help="also write each scene's WebGL2 page (as `web` does) beside its PNG; the gallery links it")
     s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     s.set_defaults(func=cmd_shots)
 
@@ -130,7 +134,8 @@ def cmd_shots(args) -> int:
     loaded, inputs = load_batch(files, args)
     make_output_dir(out_dir)
     index = out_dir / "index.html"
-    for target in [output_name(path, out_dir) for path in files] + [index]:
+    pages = [output_name(path, out_dir).with_suffix(".html") for path in files] if args.web else []
+    for target in [output_name(path, out_dir) for path in files] + pages + [index]:
         try:
             check_output(target, inputs)
         except PathError as e:
@@ -140,13 +145,21 @@ def cmd_shots(args) -> int:
     for i, item in enumerate(loaded, 1):
         tag, path = f"[{i}/{len(files)}]", item.path
         target = output_name(path, out_dir)
-        name = target.relative_to(out_dir).with_suffix("").as_posix()
+        rel = target.relative_to(out_dir)
+        name = rel.with_suffix("").as_posix()
         error = item.error
         if error is None:
             try:
                 shot, ms = shoot(renderer, item.scene, path, out_dir, target, name, args)
+                page = ""
+                if args.web:
+                    try:
+                        write_page(item.scene, target.with_suffix(".html"), shown(path))
+                        shot, page = dataclasses.replace(shot, page=rel.with_suffix(".html").as_posix()), " + page"
+                    except UsageError as e:        # the PNG stands; the page is named as missing, and why
+                        print(f"{tag} warning: no page: {e}", file=sys.stderr, flush=True)
                 shots.append(shot)
-                print(f"{tag} {shown(path)} -> {shown(target)} ({ms:.1f} ms)", flush=True)
+                print(f"{tag} {shown(path)} -> {shown(target)}{page} ({ms:.1f} ms)", flush=True)
                 continue
             except (SceneError, PathError) as e:
                 error = str(e)
