@@ -45,7 +45,7 @@ out vec4 v_clip;
 // vertex: one varying instead of two, and interpolating the sum is interpolating the two and adding
 // them (per pixel the sum is saturated, as D3D9 saturates it). Decided here, so that the fragment stage
 // is the same code in the specialised and the uber variant. CONSTANT_ALPHA: colour0.a is ALPHA_VALUE
-// (0 or 1) at every vertex (app/gl/variants.py, constant_alpha), so only rgb is passed.
+// (0 or 1) at every vertex (app/plan/variants.py, constant_alpha), so only rgb is passed.
 #if CONSTANT_ALPHA
 SHADE_QUALIFIER out vec3 v_color;
 #else

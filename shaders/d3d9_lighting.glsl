@@ -1,7 +1,7 @@
 // Direct3D 9 fixed-function lighting (../shared/spec/d3d9-lighting.md), in view space.
 //
 // One source serves both kinds of variant. A specialised variant gets its state as #defines from the
-// variant key (app/gl/variants.py), so every `if` below on a state folds to a constant and the light list
+// variant key (app/plan/variants.py), so every `if` below on a state folds to a constant and the light list
 // is unrolled into exactly the calls its lights need (the lights that reach the draw, by type). The uber
 // variant (UBER 1) reads the same states from the Draw block and loops over all eight lights with
 // runtime branches.
@@ -102,7 +102,7 @@ float finite1(float v) { return clamp(v, -D3D_FLT_MAX, D3D_FLT_MAX); }
 vec3 finite3(vec3 v) { return bounded3(v); }
 #else
 // GUARDS 0: the CPU proved for this draw and these values that no product or sum of the light loop can
-// come near ±FLT_MAX (app/gl/variants.py, light_sums_bounded), so every clamp here would return its
+// come near ±FLT_MAX (app/plan/variants.py, light_sums_bounded), so every clamp here would return its
 // argument unchanged: the variant leaves them out, and the bits are the same.
 float finite1(float v) { return v; }
 vec3 finite3(vec3 v) { return v; }

@@ -120,3 +120,9 @@ def test_the_reference_is_independent_of_the_planning_stage():
     """The reference checks what GL draws, so it takes none of the plan's decisions either (a light the
     plan wrongly culls must still light the reference's frame)."""
     assert "plan" not in app_imports("reference")
+
+
+def test_diagnostics_know_no_gl_stage():
+    """explain and the caveats print what the planning stage decides (variant keys, reach, the glLight
+    mapping), never what the GL stage does: diagnostics imports no app.gl."""
+    assert "gl" not in app_imports("diagnostics")

@@ -18,6 +18,7 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
+from ..plan.variants import cut_off
 from ..scene import Draw, Scene, frame_draws
 
 NORMAL_TOLERANCE = 1e-3        # |length - 1| above this is "not unit length"
@@ -268,10 +269,10 @@ def _lights_missing_geometry(scene: Scene, lit: list) -> list:
     for (index, L), pairs in sorted(users.items(), key=lambda kv: kv[0][0]):
         where = f"light[{index}]"
         draws = [d for d, _ in pairs]
-        P = [view_positions(d, scene.state_at(d).view) for d in draws]
-        delta = np.concatenate([p - v.position for p, (_, v) in zip(P, pairs)])    # light to vertex
-        dirs = np.concatenate([np.tile(v.direction, (len(p), 1)) for p, (_, v) in zip(P, pairs)])
-        n = len(delta)
+        # D3D9's cuts at each lit vertex, as the variants' reach test makes them (plan.variants.cut_off)
+        cuts = [cut_off(v, view_positions(d, scene.state_at(d).view)) for d, v in pairs]
+        dist, beyond, rho, outside = (np.concatenate(c) for c in zip(*cuts))
+        n = len(dist)
         whose = (f"the frame's {n} lit vertices" if len(draws) == len(lit)
                  else f"the {n} lit vertices of {join([d.where for d in draws])}")
         whose_all = (f"all {n} lit vertices of the frame" if len(draws) == len(lit)
@@ -279,19 +280,16 @@ def _lights_missing_geometry(scene: Scene, lit: list) -> list:
         # Per-pixel draws light interpolated positions, which can fall inside a cone or range between vertices.
         caveat = (" (perpixel draws may still catch it between vertices)"
                   if any(d.render_state.shademode == "perpixel" for d in draws) else "")
-        dist = np.linalg.norm(delta, axis=1)
         nearest = float(dist.min())
-        if nearest > L.range:
+        if beyond.all():
             lines.append(f"{where}: the {L.type} light's range {fmt(L.range)} reaches none of {whose} "
                          f"(the nearest is {fmt(nearest)} away) and D3D9 cuts light off "
                          f"beyond the range, so it lights nothing{caveat}; set {where} range >= "
                          f"{fmt(math.ceil(nearest))} or move its position closer")
         if L.type == "spot":
             away = dist > 0
-            rho = np.einsum("ij,ij->i", delta[away], dirs[away]) / dist[away]
-            cos_phi = math.cos(L.phi / 2.0)
-            if rho.size and not np.any(rho > cos_phi):
-                off_axis = math.acos(float(np.clip(rho.max(), -1.0, 1.0)))
+            if away.any() and outside[away].all():
+                off_axis = math.acos(float(np.clip(rho[away].max(), -1.0, 1.0)))
                 need = 2 * off_axis
                 widen = (f" or widen phi (phi > {fmt(need)} rad)" if need < math.pi else
                          " (no phi up to pi reaches it from this direction)")

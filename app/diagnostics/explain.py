@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import d3d
 from ..files import count
-from ..gl.variants import scene_variants, slot_order
+from ..plan.variants import scene_variants, slot_order
 from ..scene import Draw, Scene, frame_draws
 from .caveats import SOURCE_NAMES, ambient_rgb, color_source_zero, diagnose, fmt, fmt_vec, join, rgb_zero
 from .legacy import legacy_lines

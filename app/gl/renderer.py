@@ -28,7 +28,8 @@ from ..scene import Draw, Scene, frame_draws
 from .blocks import (DRAW_BINDING, DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_SLOTS, LIGHT_WORDS, LIGHTS_BINDING,
                      LIGHTS_COUNT, LIGHTS_TYPES, LIGHTS_WORDS)
 from .contexts import gl_proc_address, make_current
-from .variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, draw_variant, state_lights
+from ..plan.variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, draw_variant, state_lights
+from .variants import assemble
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}

@@ -14,7 +14,8 @@ import pytest
 from app.d3d import FVF, RenderState
 from app.gl.renderer import Renderer, render_with_coverage
 from app.scene import load_scene, parse_scene
-from app.gl.variants import VariantKey, assemble
+from app.plan.variants import VariantKey
+from app.gl.variants import assemble
 
 from app.resources import ROOT
 SHIPPED = sorted((ROOT / "assets" / "scenes").rglob("*.toml"))
@@ -321,7 +322,7 @@ def test_lights_lost_in_view_space_never_reach_the_shader(uber):
     way; a directional one without direction keeps its slot (its ambient term) with direction 0."""
     from app.d3d import view_lights
     from app.gl.renderer import lights_block
-    from app.gl.variants import draw_variant, slot_order
+    from app.plan.variants import draw_variant, slot_order
     data = {"transform": {"view": [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0.0, 0], [0, 0, 0, 1.0]]},
             "light": [{"type": "point", "position": [3e38, 0, 0], "range": 10.0, "attenuation0": 1.0},
                       {"type": "spot", "position": [0, 0, 0], "direction": [0, 0, 1.0], "range": 10.0,
@@ -367,7 +368,7 @@ def test_constant_alpha_only_where_every_vertex_has_alpha_0_or_1(alpha_bytes, st
     """Catches colour0.a taken as constant when it varies over the draw, or when it is a constant that
     perspective-correct interpolation moves by an ulp across a rounding boundary (0x80), or taken from
     the vertices where DIFFUSEMATERIALSOURCE says the material's alpha counts."""
-    from app.gl.variants import constant_alpha
+    from app.plan.variants import constant_alpha
     _, draw = _terrain_draw(None if alpha_bytes == "mixed" else alpha_bytes, **state)
     if alpha_bytes == "mixed":
         _, draw = _terrain_draw(np.arange(draw.vertex_count) % 2 * 0xFF, **state)
@@ -380,7 +381,7 @@ def test_a_constant_alpha_passes_rgb_only_and_draws_the_interpolated_frame(rend)
     wherever it draws) and with 0xFF, both identical to the uber frame."""
     from dataclasses import replace
     from app.scene import frame_draws
-    from app.gl.variants import draw_variant, slot_order
+    from app.plan.variants import draw_variant, slot_order
     from app import d3d
     for byte in (0x00, 0xFF):
         scene, _ = _terrain_draw()

@@ -219,7 +219,7 @@ def check_drawable(scene: Scene) -> None:
     """What a loaded scene hands the GPU is finite float32 data."""
     from app.scene import frame_draws
     from app.gl.renderer import lights_block
-    from app.gl.variants import slot_order
+    from app.plan.variants import slot_order
 
     assert all(isinstance(it, (Draw, Block)) for it in scene.items)
     for draw in frame_draws(scene):

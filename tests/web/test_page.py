@@ -21,7 +21,8 @@ import pytest
 from app.compare.diff import compare
 from app.d3d import view_lights
 from app.gl.renderer import draw_block, lights_block
-from app.gl.variants import VariantKey, assemble, retarget, slot_order, state_lights
+from app.plan.variants import VariantKey, slot_order, state_lights
+from app.gl.variants import assemble, retarget
 from app.lab.state import LabState
 from app.resources import ROOT
 from app.scene import load_scene
