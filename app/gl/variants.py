@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..plan.variants import VariantKey
+from ..plan.variants import Drops, VariantKey
 from ..resources import SHADER_DIR
 from .blocks import LIGHT, glsl_declarations
 
@@ -43,8 +43,8 @@ def light_components(key: VariantKey, i: int) -> dict:
     """{(field, component): None (read it) or a GLSL constant} for light slot i of a per-pixel variant:
     what its light function reads, and the value of a term it may leave out."""
     t = key.light_types[i]
-    drops = key.light_drops[i] if key.light_drops else ""
-    read = {("ambient", c): "0.0" if "a" in drops else None for c in "xyz"}
+    drops = key.light_drops[i] if key.light_drops else Drops()
+    read = {("ambient", c): "0.0" if drops.ambient else None for c in "xyz"}
     if key.fvf.normal:
         read.update({("diffuse", c): None for c in "xyz"})
         if key.specular:
@@ -52,9 +52,9 @@ def light_components(key: VariantKey, i: int) -> dict:
     if t == "directional":
         return {**read, **{("direction", c): None for c in "xyz"}}
     read.update({("position", c): None for c in "xyz"})
-    read[("position", "w")] = "3.402823466e+38" if "r" in drops else None
-    read.update({("attenuation", "x"): None, ("attenuation", "y"): "0.0" if "1" in drops else None,
-                 ("attenuation", "z"): "0.0" if "2" in drops else None})
+    read[("position", "w")] = "3.402823466e+38" if drops.range_cut else None
+    read.update({("attenuation", "x"): None, ("attenuation", "y"): "0.0" if drops.attenuation1 else None,
+                 ("attenuation", "z"): "0.0" if drops.attenuation2 else None})
     if t == "spot":
         read.update({("direction", c): None for c in "xyzw"})
         read.update({("cone", c): None for c in "xy"})

@@ -104,24 +104,39 @@ def reaches(light: d3d.ViewLight, box: Optional[tuple]) -> bool:
     return math.cos(nearest_angle) >= light.cos_half_phi - REACH_MARGIN
 
 
-def light_drops(light: d3d.ViewLight, box: Optional[tuple]) -> str:
-    """What a per-pixel variant may leave out of `light`'s code for a draw in `box`, exactly: "a" when its
-    Ambient is zero (the term adds 0), "1" and "2" when Attenuation1 or 2 is zero (the term adds 0·d, d
-    finite within Range), "r" when the box lies inside its Range sphere (the cut never happens)."""
+@dataclass(frozen=True)
+class Drops:
+    """What a per-pixel variant may leave out of one light's code for a draw, exactly (light_drops)."""
+    ambient: bool = False        # its Ambient is zero: the term adds 0
+    attenuation1: bool = False   # Attenuation1 is zero: a1·d adds 0 (d finite within Range)
+    attenuation2: bool = False   # Attenuation2 is zero: a2·d² adds 0
+    range_cut: bool = False      # the draw lies inside its Range sphere: the cut never happens
+
+    def __bool__(self) -> bool:
+        return self.ambient or self.attenuation1 or self.attenuation2 or self.range_cut
+
+    @property
+    def letters(self) -> str:
+        """As the variant label shows them: "a", "1", "2", "r" for each term left out."""
+        return "".join(c for c, on in zip("a12r", (self.ambient, self.attenuation1, self.attenuation2,
+                                                    self.range_cut)) if on)
+
+
+def light_drops(light: d3d.ViewLight, box: Optional[tuple]) -> Drops:
+    """What a per-pixel variant may leave out of `light`'s code for a draw in `box`, exactly (Drops)."""
     L = light.light
-    out = "a" if not any(L.ambient[:3]) else ""
+    ambient = not any(L.ambient[:3])
     if light.type == "directional":
-        return out
-    out += "1" if L.attenuation1 == 0.0 else ""
-    out += "2" if L.attenuation2 == 0.0 else ""
+        return Drops(ambient=ambient)
+    inside = False
     if box is not None:
         lo, hi = box
         p = np.asarray(light.position, np.float64)
         scale = max(float(np.abs(lo).max()), float(np.abs(hi).max())) + float(np.abs(p).max()) + L.range
         farthest = np.maximum(np.abs(lo - p), np.abs(hi - p))
-        if float(np.linalg.norm(farthest)) < L.range - REACH_MARGIN * scale:
-            out += "r"
-    return out
+        inside = float(np.linalg.norm(farthest)) < L.range - REACH_MARGIN * scale
+    return Drops(ambient=ambient, attenuation1=L.attenuation1 == 0.0, attenuation2=L.attenuation2 == 0.0,
+                 range_cut=inside)
 
 
 def lights_reaching(lights, box: Optional[tuple]) -> list:
@@ -218,7 +233,7 @@ class VariantKey:
     normalizenormals: bool = False
     sources: tuple = ("material", "material", "material", "material")  # Cd, Cs, Ca, Ce after fall-back
     guards: bool = True          # clamp the light loop's products and sums (False: proven bounded)
-    light_drops: tuple = ()      # perpixel: per light, the terms that are zero or dead for it (light_drops)
+    light_drops: tuple = ()      # perpixel: per light, its Drops (the terms that are zero or dead for it)
     alpha: str = ""              # flat/gouraud: "0" or "1" where colour0.a is that for every vertex, else ""
 
     @classmethod
@@ -250,7 +265,7 @@ class VariantKey:
             # interpolating them per pixel is Gouraud shading (the same interpolation, the same add).
             return cls(fvf=fvf, shade="flat" if shade == "flat" else "gouraud", lighting=False,
                        specular=state.specularenable)
-        drops = tuple(light_drops) or ("",) * len(light_types)
+        drops = tuple(light_drops) or (Drops(),) * len(light_types)
         pairs = sorted(zip(light_types, drops), key=lambda p: LIGHT_TYPE_ORDER.index(p[0]))
         types = tuple(t for t, _ in pairs)
         drops = tuple(d for _, d in pairs) if shade == "perpixel" and any(d for _, d in pairs) else ()
@@ -294,8 +309,8 @@ class VariantKey:
     def label(self) -> str:
         if self.uber:
             return f"uber/{self.fvf.name}/{self.shade}"
-        drops = self.light_drops or ("",) * len(self.light_types)
-        lights = "+".join(t[0] + (f"-{d}" if d else "") for t, d in zip(self.light_types, drops)) or "none"
+        drops = self.light_drops or (Drops(),) * len(self.light_types)
+        lights = "+".join(t[0] + (f"-{d.letters}" if d else "") for t, d in zip(self.light_types, drops)) or "none"
         bits = [self.fvf.name, self.shade, "lit" if self.lighting else "unlit", f"lights={lights}"]
         if self.specular:
             bits.append(f"spec={self.specular_model}{'' if self.localviewer else ',nonlocal'}")

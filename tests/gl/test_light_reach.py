@@ -19,7 +19,7 @@ from app import d3d
 from app.d3d import FVF, RenderState
 from app.gl.renderer import Renderer
 from app.resources import ROOT
-from app.plan.variants import VariantKey, light_drops, light_sums_bounded, reaches, scene_variants, slot_order, view_box
+from app.plan.variants import Drops, VariantKey, light_drops, light_sums_bounded, reaches, scene_variants, slot_order, view_box
 from app.gl.variants import assemble
 from app.scene import frame_draws, parse_scene
 
@@ -104,15 +104,15 @@ def test_no_view_box_for_a_projective_world():
 # --- what a per-pixel light may leave out ------------------------------------------------------------------
 
 def test_light_drops_name_the_terms_that_add_nothing():
-    assert light_drops(point((7.0, 1.0, 11.0), 3.0, a1=0.5), BOX) == "a2"
-    assert light_drops(point((7.0, 1.0, 11.0), 3.0, a2=0.5, ambient=(0.1, 0, 0, 1)), BOX) == "1"
+    assert light_drops(point((7.0, 1.0, 11.0), 3.0, a1=0.5), BOX) == Drops(ambient=True, attenuation2=True)
+    assert light_drops(point((7.0, 1.0, 11.0), 3.0, a2=0.5, ambient=(0.1, 0, 0, 1)), BOX) == Drops(attenuation1=True)
     # The farthest corner of the box from (2, 1, 11) is (0 or 4, 0 or 2, 10 or 12): sqrt(4 + 1 + 1).
-    assert light_drops(point((2.0, 1.0, 11.0), math.sqrt(6.0) * 1.001), BOX) == "a12r"
-    assert light_drops(point((2.0, 1.0, 11.0), math.sqrt(6.0) * 0.999), BOX) == "a12"
-    assert light_drops(point((2.0, 1.0, 11.0), 100.0), None) == "a12"            # no box: the cut may happen
+    assert light_drops(point((2.0, 1.0, 11.0), math.sqrt(6.0) * 1.001), BOX).letters == "a12r"
+    assert light_drops(point((2.0, 1.0, 11.0), math.sqrt(6.0) * 0.999), BOX).letters == "a12"
+    assert light_drops(point((2.0, 1.0, 11.0), 100.0), None).letters == "a12"    # no box: the cut may happen
     sun = d3d.to_view(d3d.Light(type="directional", diffuse=(1, 1, 1, 1), direction=(0, 0, 1),
                                 attenuation2=0.0), np.identity(4))
-    assert light_drops(sun, BOX) == "a"
+    assert light_drops(sun, BOX) == Drops(ambient=True)
 
 
 # --- when the clamps of the light loop can go ------------------------------------------------------------
