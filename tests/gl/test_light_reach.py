@@ -19,7 +19,8 @@ from app import d3d
 from app.d3d import FVF, RenderState
 from app.gl.renderer import Renderer
 from app.resources import ROOT
-from app.plan.variants import Drops, VariantKey, light_drops, light_sums_bounded, reaches, scene_variants, slot_order, view_box
+from app.plan.variants import (Drops, VariantKey, light_drops, light_sums_bounded, reaches, scene_variants,
+                               slot_order, view_box)
 from app.gl.variants import assemble
 from app.scene import frame_draws, parse_scene
 
