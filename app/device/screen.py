@@ -14,7 +14,8 @@ import numpy as np
 
 from ..gl.contexts import (ContextError, GlfwError, create_context, create_window, destroy_window, gl_proc_address,
                            make_current)
-from ..gl.renderer import Renderer, offscreen_framebuffer, read_frame, release_framebuffer
+from ..gl.raster import offscreen_framebuffer, read_frame, release_framebuffer
+from ..gl.renderer import Renderer
 from ..scene import Scene
 
 GL_READ_FRAMEBUFFER, GL_COLOR_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x8CA8, 0x4000, 0x2600, 0x2601

@@ -1,15 +1,19 @@
-"""The two std140 uniform blocks, Lights and Draw: one table for their layout.
+"""The two std140 uniform blocks, Lights and Draw: one table for their layout, and their bytes.
 
 The tables below are the only place the blocks are written down. The GLSL declarations (struct Light,
 `uniform Lights`, `uniform Draw`) are generated from them (glsl_declarations, put in front of
-shaders/d3d9_lighting.glsl by variants.assemble), the word offsets the renderer's lights_block and
-draw_block write are computed from them by std140's rules, and the porters' export reads them
+shaders/d3d9_lighting.glsl by variants.assemble), the word offsets lights_block and draw_block write
+are computed from them by std140's rules, and the porters' export reads them
 (uniform_blocks). GL's own reflection of the compiled programs checks the offsets
 (tests/gl/test_export.py).
 """
 from __future__ import annotations
 
+import numpy as np
+
 from .. import d3d
+from ..plan.variants import LIGHT_TYPE_ORDER, SOURCE_CODES
+from ..scene import Draw
 
 LIGHT_SLOTS = d3d.MAX_ACTIVE_LIGHTS      # the Lights block's slots: D3D9's eight active lights
 LIGHTS_BINDING, DRAW_BINDING = 0, 1      # uniform block binding points of "Lights" and "Draw"
@@ -116,3 +120,67 @@ def uniform_blocks() -> dict:
     lights.append(("u_light_count", "int", 4 * LIGHTS_COUNT))
     draw = [(name, t, 4 * _DRAW_OFFSETS[name]) for name, t, _, _ in DRAW]
     return {"Lights": (LIGHTS_BINDING, 4 * LIGHTS_WORDS, lights), "Draw": (DRAW_BINDING, 4 * DRAW_WORDS, draw)}
+
+
+def _mat4(m: np.ndarray) -> np.ndarray:
+    """A D3D row-major matrix for GLSL's `v * M`: column-major storage is the transpose's rows."""
+    return np.asarray(m, dtype=np.float64).T.reshape(16)
+
+
+def lights_block(lights: list) -> bytes:
+    """The Lights block (app/gl/blocks.py) for `lights` (ViewLights in slot order): values float64 ->
+    float32."""
+    w = np.zeros(LIGHTS_WORDS, dtype=np.float64)
+    types = np.zeros(LIGHT_SLOTS, dtype=np.int32)
+    for i, v in enumerate(lights):
+        L, b, f = v.light, i * LIGHT_WORDS, LIGHT_FIELD
+        w[b + f["diffuse"]: b + f["diffuse"] + 4] = L.diffuse
+        w[b + f["specular"]: b + f["specular"] + 4] = L.specular
+        w[b + f["ambient"]: b + f["ambient"] + 4] = L.ambient
+        w[b + f["position"]: b + f["position"] + 3] = v.position
+        w[b + f["range"]] = L.range
+        w[b + f["direction"]: b + f["direction"] + 3] = v.direction
+        w[b + f["falloff"]] = L.falloff
+        w[b + f["attenuation"]: b + f["attenuation"] + 3] = (L.attenuation0, L.attenuation1, L.attenuation2)
+        w[b + f["cone"]: b + f["cone"] + 2] = (v.cos_half_theta, v.cos_half_phi)
+        types[i] = LIGHT_TYPE_ORDER.index(L.type)
+    out = w.astype(np.float32)
+    ints = out.view(np.int32)
+    ints[LIGHTS_TYPES: LIGHTS_TYPES + LIGHT_SLOTS] = types
+    ints[LIGHTS_COUNT] = len(lights)
+    return out.tobytes()
+
+
+def draw_block(state, draw: Draw, world_view: np.ndarray, size) -> bytes:
+    """The Draw block (app/gl/blocks.py) of `draw` under `state` (Scene.state_at: its View, Projection,
+    material): transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the shader would
+    compute it, for draws where both come from the material) and, for the uber variant, the states the
+    specialised ones bake in."""
+    w = np.zeros(DRAW_WORDS, dtype=np.float64)
+    f = DRAW_FIELD
+    m, st, fvf = state.material, draw.render_state, draw.fvf
+    w[f["world_view"]: f["world_view"] + 16] = _mat4(world_view)
+    w[f["projection"]: f["projection"] + 16] = _mat4(state.projection)
+    nm = d3d.normal_matrix(world_view)
+    for c in range(3):                                   # std140 mat3: three vec4-aligned columns
+        w[f["normal_matrix"] + 4 * c: f["normal_matrix"] + 4 * c + 3] = nm[:, c]
+    ga = d3d.d3dcolor_to_rgba([st.ambient])[0]
+    for name, value in (("mat_diffuse", m.diffuse), ("mat_ambient", m.ambient), ("mat_specular", m.specular),
+                        ("mat_emissive", m.emissive), ("global_ambient", ga)):
+        w[f[name]: f[name] + 4] = value
+    with np.errstate(over="ignore"):           # float32, as the shader would (an inf saturates, as FLT_MAX)
+        f32 = lambda v: np.asarray(v, np.float64).astype(np.float32)
+        base = f32(m.emissive[:3]) + f32(m.ambient[:3]) * f32(ga[:3])
+    w[f["base_color"]: f["base_color"] + 3] = np.clip(base.astype(np.float64), -d3d.FLT_MAX, d3d.FLT_MAX)
+    w[f["pixel_offset"]: f["pixel_offset"] + 2] = (1.0 / size[0], 1.0 / size[1])
+    w[f["mat_power"]] = m.power
+    with np.errstate(over="ignore"):
+        out = w.astype(np.float32)
+    ints = out.view(np.int32)
+    for name, value in (("lighting", st.lighting and not fvf.rhw), ("specular", st.specularenable),
+                        ("reflect", st.specular_model == "reflect"), ("localviewer", st.localviewer),
+                        ("normalizenormals", st.normalizenormals), ("has_normal", fvf.normal)):
+        ints[f[name]] = int(value)
+    ints[f["sources"]: f["sources"] + 4] = [SOURCE_CODES[d3d.material_source(st, which, fvf)]
+                                            for which in ("diffuse", "specular", "ambient", "emissive")]
+    return out.tobytes()

@@ -19,7 +19,8 @@ import numpy as np
 
 from ..scene import Scene
 from .blocks import uniform_blocks
-from .renderer import POLYGON_MODES, Renderer, fragment_uniforms_gathered, vertex_layout
+from .raster import POLYGON_MODES
+from .renderer import Renderer, fragment_uniforms_gathered, vertex_layout
 from .variants import TARGETS, retarget
 
 # GL's names for the values the renderer hands moderngl.

@@ -24,8 +24,8 @@ from .. import d3d
 from ..scene import Draw, Scene, frame_draws
 from .contexts import ContextError, make_current
 from ..plan.legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
-from .renderer import (apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame,
-                       release_framebuffer, render_with_coverage)
+from .raster import apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame, release_framebuffer
+from .renderer import render_with_coverage
 
 GL = None                  # PyOpenGL's GL module, imported by the first LegacyRenderer (import_gl)
 MAX_LIGHTS = d3d.MAX_ACTIVE_LIGHTS

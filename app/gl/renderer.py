@@ -2,9 +2,9 @@
 
 It sets GL up the way D3D9 would draw: an offscreen framebuffer with a 24-bit depth buffer, the first
 vertex provoking flat shading (GL's last everywhere else, where it changes nothing), LESSEQUAL, D3D's
-cull and fill modes, and the shaders of app/gl/variants.py (clip-space remap and half-pixel shift in
-the vertex shader). Vertex streams go to GL as the bytes of
-the D3D FVF vertices, unconverted.
+cull and fill modes (raster.py), the shaders of app/gl/variants.py (clip-space remap and half-pixel
+shift in the vertex shader) and the two uniform blocks (blocks.py). Vertex streams go to GL as the bytes
+of the D3D FVF vertices, unconverted.
 
 An unchanged frame costs no more than its draw calls. A frame is turned into a plan once (plan_frame):
 per draw its program, its vertex array (built once per program and buffers, kept with the buffers),
@@ -14,7 +14,6 @@ written only when its bytes differ from what its buffer holds, a GL state only w
 """
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import re
 import time
@@ -25,27 +24,19 @@ import numpy as np
 
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
-from .blocks import (DRAW_BINDING, DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_SLOTS, LIGHT_WORDS, LIGHTS_BINDING,
-                     LIGHTS_COUNT, LIGHTS_TYPES, LIGHTS_WORDS)
-from .contexts import gl_proc_address, make_current
-from ..plan.variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, draw_variant, state_lights
+from ..plan.variants import VariantKey, draw_variant, state_lights
+from .blocks import DRAW_BINDING, LIGHTS_BINDING, draw_block, lights_block
+from .contexts import make_current
+from .raster import (GL_FRONT_AND_BACK, POLYGON_MODES, RasterState, apply_raster_state, offscreen_framebuffer,
+                     polygon_mode_function, raster_state, read_frame, release_framebuffer)
 from .variants import assemble
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}
-DEPTH_FUNCS = {"never": "0", "less": "<", "equal": "==", "lessequal": "<=", "greater": ">",
-               "notequal": "!=", "greaterequal": ">=", "always": "1"}
 ATTRIBUTE_FORMATS = {"position": ("3f", "in_position"), "normal": ("3f", "in_normal"),
                      "diffuse": ("4f1", "in_diffuse"), "specular": ("4f1", "in_specular")}
 ATTRIBUTE_SIZES = {"3f": 12, "4f": 16, "4f1": 4}
 UPLOADS = ("up", "static")
-GL_FRONT_AND_BACK = 0x0408
-POLYGON_MODES = {"point": 0x1B00, "wireframe": 0x1B01, "solid": 0x1B02}   # D3DFILLMODE -> GL_POINT/LINE/FILL
-
-
-def _mat4(m: np.ndarray) -> np.ndarray:
-    """A D3D row-major matrix for GLSL's `v * M`: column-major storage is the transpose's rows."""
-    return np.asarray(m, dtype=np.float64).T.reshape(16)
 
 
 def fragment_uniforms_gathered(info: dict) -> bool:
@@ -68,34 +59,6 @@ def fragment_uniforms_gathered(info: dict) -> bool:
     return m is not None and int(m.group(1)) < 23
 
 
-def polygon_mode_function(ctx: moderngl.Context):
-    """glPolygonMode for `ctx` (moderngl wraps no GL_POINT fill): like D3D9's FILLMODE it applies after
-    culling, for points as for lines."""
-    addr = gl_proc_address(ctx, "glPolygonMode")
-    if not addr:
-        raise RuntimeError("glPolygonMode not found for this context")
-    return ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(addr)
-
-
-def offscreen_framebuffer(ctx: moderngl.Context, size) -> moderngl.Framebuffer:
-    """The render target D3D9's frame lands in: RGBA8 colour and a 24-bit depth buffer."""
-    return ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)],
-                           depth_attachment=ctx.depth_renderbuffer(size))
-
-
-def release_framebuffer(fbo) -> None:
-    for a in (*fbo.color_attachments, fbo.depth_attachment):
-        a.release()
-    fbo.release()
-
-
-def read_frame(fbo, size) -> np.ndarray:
-    """(H, W, 4) uint8 RGBA. Memory row 0 is D3D's top row (the y mirror in the clip-space remap), so no
-    flip is needed."""
-    data = fbo.read(components=4, alignment=1)
-    return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
-
-
 def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
     """[(FVF field, moderngl format, GLSL attribute or None, byte offset)] of `draw`'s vertex as `prog`
     reads it: the D3D FVF bytes unconverted (D3DCOLOR as 4 normalized bytes, b, g, r, a), a field the
@@ -108,118 +71,6 @@ def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
         out.append((field, f, name if prog.get(name, None) is not None else None, offset))
         offset += ATTRIBUTE_SIZES[f]
     return out
-
-
-@dataclasses.dataclass(frozen=True)
-class RasterState:
-    """D3D9's cull, depth and fill states as the GL state they set (raster_state)."""
-    cull: Optional[str]           # moderngl's cull face, "back" or "front"; None: no culling
-    depth: Optional[str]          # moderngl's depth func ("<=", ...); None: no depth test
-    zwrite: bool                  # depth writes
-    fill: int                     # glPolygonMode's GL_POINT, GL_LINE or GL_FILL
-    provoking: int                # moderngl's FIRST_ or LAST_VERTEX_CONVENTION
-
-
-def raster_state(st: d3d.RenderState, shade: str) -> RasterState:
-    """D3D9's cull, depth and fill states as the GL state they set, for a clip space whose y is mirrored."""
-    # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen turning:
-    # D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
-    cull = None if st.cullmode == "none" else ("back" if st.cullmode == "ccw" else "front")
-    # Flat shading takes D3D9's first vertex. The provoking vertex changes nothing else (smooth varyings,
-    # and a per-pixel variant's flat light values, which every vertex carries alike), and llvmpipe draws
-    # faster with GL's default, the last vertex.
-    provoking = moderngl.FIRST_VERTEX_CONVENTION if shade == "flat" else moderngl.LAST_VERTEX_CONVENTION
-    return RasterState(cull, DEPTH_FUNCS[st.zfunc] if st.zenable else None, bool(st.zwriteenable),
-                       POLYGON_MODES[st.fillmode], provoking)
-
-
-def apply_raster_state(ctx, fbo, polygon_mode, state: RasterState, current: Optional[RasterState]) -> None:
-    """Set the GL state of raster_state() that differs from `current` (None: unknown, set all)."""
-    cull, depth, zwrite, fill, provoking = state.cull, state.depth, state.zwrite, state.fill, state.provoking
-    if current is None or current.cull != cull:
-        if cull is None:
-            ctx.disable(moderngl.CULL_FACE)
-        else:
-            ctx.enable(moderngl.CULL_FACE)
-            ctx.front_face = "ccw"
-            ctx.cull_face = cull
-    if current is None or current.depth != depth:
-        if depth is None:
-            ctx.disable(moderngl.DEPTH_TEST)
-        else:
-            ctx.enable(moderngl.DEPTH_TEST)
-            ctx.depth_func = depth
-    if current is None or current.zwrite != zwrite:
-        fbo.depth_mask = zwrite
-    if current is None or current.fill != fill:
-        polygon_mode(GL_FRONT_AND_BACK, fill)
-    if current is None or current.provoking != provoking:
-        ctx.provoking_vertex = provoking
-
-
-def apply_render_state(ctx, st: d3d.RenderState, fbo, polygon_mode) -> None:
-    """All of D3D9's cull, depth and fill states at once, the first vertex provoking (as the legacy
-    renderer, which shades flat with glShadeModel, needs it for every draw)."""
-    apply_raster_state(ctx, fbo, polygon_mode, raster_state(st, "flat"), None)
-
-
-def lights_block(lights: list) -> bytes:
-    """The Lights block (app/gl/blocks.py) for `lights` (ViewLights in slot order): values float64 ->
-    float32."""
-    w = np.zeros(LIGHTS_WORDS, dtype=np.float64)
-    types = np.zeros(LIGHT_SLOTS, dtype=np.int32)
-    for i, v in enumerate(lights):
-        L, b, f = v.light, i * LIGHT_WORDS, LIGHT_FIELD
-        w[b + f["diffuse"]: b + f["diffuse"] + 4] = L.diffuse
-        w[b + f["specular"]: b + f["specular"] + 4] = L.specular
-        w[b + f["ambient"]: b + f["ambient"] + 4] = L.ambient
-        w[b + f["position"]: b + f["position"] + 3] = v.position
-        w[b + f["range"]] = L.range
-        w[b + f["direction"]: b + f["direction"] + 3] = v.direction
-        w[b + f["falloff"]] = L.falloff
-        w[b + f["attenuation"]: b + f["attenuation"] + 3] = (L.attenuation0, L.attenuation1, L.attenuation2)
-        w[b + f["cone"]: b + f["cone"] + 2] = (v.cos_half_theta, v.cos_half_phi)
-        types[i] = LIGHT_TYPE_ORDER.index(L.type)
-    out = w.astype(np.float32)
-    ints = out.view(np.int32)
-    ints[LIGHTS_TYPES: LIGHTS_TYPES + LIGHT_SLOTS] = types
-    ints[LIGHTS_COUNT] = len(lights)
-    return out.tobytes()
-
-
-def draw_block(state, draw: Draw, world_view: np.ndarray, size) -> bytes:
-    """The Draw block (app/gl/blocks.py) of `draw` under `state` (Scene.state_at: its View, Projection,
-    material): transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the shader would
-    compute it, for draws where both come from the material) and, for the uber variant, the states the
-    specialised ones bake in."""
-    w = np.zeros(DRAW_WORDS, dtype=np.float64)
-    f = DRAW_FIELD
-    m, st, fvf = state.material, draw.render_state, draw.fvf
-    w[f["world_view"]: f["world_view"] + 16] = _mat4(world_view)
-    w[f["projection"]: f["projection"] + 16] = _mat4(state.projection)
-    nm = d3d.normal_matrix(world_view)
-    for c in range(3):                                   # std140 mat3: three vec4-aligned columns
-        w[f["normal_matrix"] + 4 * c: f["normal_matrix"] + 4 * c + 3] = nm[:, c]
-    ga = d3d.d3dcolor_to_rgba([st.ambient])[0]
-    for name, value in (("mat_diffuse", m.diffuse), ("mat_ambient", m.ambient), ("mat_specular", m.specular),
-                        ("mat_emissive", m.emissive), ("global_ambient", ga)):
-        w[f[name]: f[name] + 4] = value
-    with np.errstate(over="ignore"):           # float32, as the shader would (an inf saturates, as FLT_MAX)
-        f32 = lambda v: np.asarray(v, np.float64).astype(np.float32)
-        base = f32(m.emissive[:3]) + f32(m.ambient[:3]) * f32(ga[:3])
-    w[f["base_color"]: f["base_color"] + 3] = np.clip(base.astype(np.float64), -d3d.FLT_MAX, d3d.FLT_MAX)
-    w[f["pixel_offset"]: f["pixel_offset"] + 2] = (1.0 / size[0], 1.0 / size[1])
-    w[f["mat_power"]] = m.power
-    with np.errstate(over="ignore"):
-        out = w.astype(np.float32)
-    ints = out.view(np.int32)
-    for name, value in (("lighting", st.lighting and not fvf.rhw), ("specular", st.specularenable),
-                        ("reflect", st.specular_model == "reflect"), ("localviewer", st.localviewer),
-                        ("normalizenormals", st.normalizenormals), ("has_normal", fvf.normal)):
-        ints[f[name]] = int(value)
-    ints[f["sources"]: f["sources"] + 4] = [SOURCE_CODES[d3d.material_source(st, which, fvf)]
-                                            for which in ("diffuse", "specular", "ambient", "emissive")]
-    return out.tobytes()
 
 
 def render_with_coverage(render, scene: Scene) -> tuple:

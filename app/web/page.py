@@ -27,8 +27,9 @@ import numpy as np
 
 from .. import d3d
 from ..gl.export import GL_FORMATS
-from ..gl.blocks import DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_WORDS, LIGHTS_COUNT, LIGHTS_TYPES, LIGHTS_WORDS
-from ..gl.renderer import ATTRIBUTE_FORMATS, ATTRIBUTE_SIZES, draw_block, lights_block
+from ..gl.blocks import (DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_WORDS, LIGHTS_COUNT, LIGHTS_TYPES, LIGHTS_WORDS,
+                         draw_block, lights_block)
+from ..gl.renderer import ATTRIBUTE_FORMATS, ATTRIBUTE_SIZES
 from ..plan.variants import LIGHT_TYPE_ORDER, VariantKey
 from ..gl.variants import assemble, retarget
 from ..lab.camera import (FAR_MARGIN, ORBIT_RADIANS_PER_PIXEL, PAN_PER_PIXEL, ZOOM_PER_WHEEL_STEP, CameraRig,

@@ -321,7 +321,7 @@ def test_lights_lost_in_view_space_never_reach_the_shader(uber):
     and float32(6e38) = inf went to the GPU). A spot whose direction View zeroes is left out the same
     way; a directional one without direction keeps its slot (its ambient term) with direction 0."""
     from app.d3d import view_lights
-    from app.gl.renderer import lights_block
+    from app.gl.blocks import lights_block
     from app.plan.variants import draw_variant, slot_order
     data = {"transform": {"view": [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0.0, 0], [0, 0, 0, 1.0]]},
             "light": [{"type": "point", "position": [3e38, 0, 0], "range": 10.0, "attenuation0": 1.0},

@@ -218,7 +218,7 @@ def _f32_finite(a) -> bool:
 def check_drawable(scene: Scene) -> None:
     """What a loaded scene hands the GPU is finite float32 data."""
     from app.scene import frame_draws
-    from app.gl.renderer import lights_block
+    from app.gl.blocks import lights_block
     from app.plan.variants import slot_order
 
     assert all(isinstance(it, (Draw, Block)) for it in scene.items)

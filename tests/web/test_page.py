@@ -20,7 +20,7 @@ import pytest
 
 from app.compare.diff import compare
 from app.d3d import view_lights
-from app.gl.renderer import draw_block, lights_block
+from app.gl.blocks import draw_block, lights_block
 from app.plan.variants import VariantKey, slot_order, state_lights
 from app.gl.variants import assemble, retarget
 from app.lab.state import LabState
