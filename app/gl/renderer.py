@@ -88,6 +88,19 @@ def render_with_coverage(render, scene: Scene) -> tuple:
     return img, np.all(first == img, axis=2), ms
 
 
+@dataclasses.dataclass(frozen=True)
+class DrawOptions:
+    """How a frame is drawn, one value through the renderer: `upload` "up" (per-draw upload, as
+    DrawIndexedPrimitiveUP: the vertices copied from user memory at every draw) or "static" (buffers made
+    once per draw), and `uber` (the uber shader for every draw instead of the specialised variants)."""
+    upload: str = "up"
+    uber: bool = False
+
+    def __post_init__(self):
+        if self.upload not in UPLOADS:
+            raise ValueError(f"upload must be one of {UPLOADS}, got {self.upload!r}")
+
+
 @dataclasses.dataclass
 class UniformBuffer:
     """One uniform block's buffer and the bytes it holds now (written only when they change)."""
@@ -113,7 +126,7 @@ class Plan:
     """A frame as GL calls: valid while scene, draws and options are the same objects."""
     scene: Scene
     draws: object
-    how: tuple                                    # (upload, uber, fbo, size)
+    how: tuple                                    # (DrawOptions, fbo, size)
     clear: tuple
     steps: list
 
@@ -302,8 +315,9 @@ class Renderer:
             self._fbo = offscreen_framebuffer(self.ctx, size)
         return self._fbo
 
-    def plan_frame(self, scene: Scene, upload: str, uber: bool, draws, fbo, size) -> Plan:
+    def plan_frame(self, scene: Scene, options: DrawOptions, draws, fbo, size) -> Plan:
         """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
+        static = options.upload == "static"
         frame = self._scene_draws(scene) if draws is None else draws
         in_view = {}                       # the enabled lights in view space, once per (lights, View)
         # A fixed-point colour buffer (ours, RGBA8) saturates what is written to it, as the GL spec says.
@@ -315,23 +329,23 @@ class Renderer:
             if lights is None:
                 lights = in_view[id(state.lights), id(state.view)] = state_lights(state)
             world_view = draw.world @ state.view
-            key, mine = draw_variant(lights, draw, world_view, state.material, uber)
+            key, mine = draw_variant(lights, draw, world_view, state.material, options.uber)
             prog = self.program(key, target_clamps=clamps)
-            buffers = self._static_buffers(draw) if upload == "static" else self._stream(i, draw)
+            buffers = self._static_buffers(draw) if static else self._stream(i, draw)
             # Draws whose block bytes are the same (the terrain's blocks) share the buffer: no rebinding.
             blocks = tuple((binding, shared.setdefault((binding, data), (kind, i)), data) for binding, kind, data in
                            ((LIGHTS_BINDING, "lights", lights_block(mine)),
                             (DRAW_BINDING, "draw", draw_block(state, draw, world_view, size))))
             steps.append(Step(draw, self._vertex_array(prog, draw, buffers), PRIMITIVE_MODES[draw.primitive],
                               draw.index_count, raster_state(draw.render_state, key.shade), blocks,
-                              None if upload == "static" else buffers, key))
-        if upload == "static":
+                              None if static else buffers, key))
+        if static:
             # Static buffers live as long as their draws are drawn: a frame without them frees them.
             drawn = {id(d) for d in frame}
             for k in [k for k in self._static if k not in drawn]:
                 self._release_buffers(self._static.pop(k))
         clear = (*d3d.d3dcolor_to_rgba([scene.target.clear])[0], scene.target.clear_z)
-        return Plan(scene, draws, (upload, uber, fbo, size), clear, steps)
+        return Plan(scene, draws, (options, fbo, size), clear, steps)
 
     def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None,
                    clear: bool = True) -> None:
@@ -339,25 +353,27 @@ class Renderer:
 
         clear=False draws on top of what `fbo` holds, depth included. Each draw uses the View,
         Projection, material and lights in force at it (Scene.state_at)."""
-        if upload not in UPLOADS:
-            raise ValueError(f"upload must be one of {UPLOADS}, got {upload!r}")
+        options = DrawOptions(upload, uber)
         self.make_current()
-        self._draw_frame(scene, upload, uber, draws, fbo, clear)
+        self._draw_frame(scene, options, draws, fbo, clear)
 
     def plan(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> Plan:
         """The plan draw_frame replays for these arguments: the last one while they are the same objects,
         else a new one (plan_frame). Its vertex arrays stay valid until another plan frees their buffers."""
+        return self._plan_for(scene, DrawOptions(upload, uber), draws, fbo)
+
+    def _plan_for(self, scene: Scene, options: DrawOptions, draws, fbo) -> Plan:
         size = (scene.target.width, scene.target.height)
         plan = self._plan
         if (plan is None or plan.scene is not scene or plan.draws is not draws
-                or plan.how != (upload, uber, fbo, size)):
-            plan = self._plan = self.plan_frame(scene, upload, uber, draws, fbo, size)
+                or plan.how != (options, fbo, size)):
+            plan = self._plan = self.plan_frame(scene, options, draws, fbo, size)
         return plan
 
-    def _draw_frame(self, scene, upload, uber, draws, fbo, clear=True) -> None:
+    def _draw_frame(self, scene, options: DrawOptions, draws, fbo, clear=True) -> None:
         size = (scene.target.width, scene.target.height)
         target = fbo or self._framebuffer(size)
-        self._replay(self.plan(scene, upload, uber, draws, fbo), target, size, clear)
+        self._replay(self._plan_for(scene, options, draws, fbo), target, size, clear)
 
     def _replay(self, plan: Plan, fbo, size, clear: bool = True) -> None:
         ctx = self.ctx
