@@ -75,23 +75,7 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
     transform = r.table(data, "transform", "")
     r.no_unknown(transform, TABLE_KEYS["transform"], "transform")
     world = r.matrix(transform, "world", "transform")
-    cam_t = data.get("camera")
-    camera = None
-    if cam_t is not None:
-        for k in ("view", "projection"):
-            if k in transform:
-                raise SceneError(path, "transform", k,
-                                 "give either [camera] or transform.view/projection, not both")
-        camera = _camera(r, r.table(data, "camera", ""))
-        view, projection = camera.view(), camera.projection(target.width, target.height)
-        if not fits_f32(view):
-            raise r.err("camera", "eye", "the view matrix (D3DXMatrixLookAtLH) overflows 32-bit floats")
-        if not fits_f32(projection):
-            bad = "fov_y" if not fits_f32(projection[:2, :2]) else "far"
-            raise r.err("camera", bad, "the projection (D3DXMatrixPerspectiveFovLH) overflows 32-bit floats "
-                                       f"(fov_y {camera.fov_y:g}, near {camera.near:g}, far {camera.far:g})")
-    else:
-        view, projection = r.matrix(transform, "view", "transform"), r.matrix(transform, "projection", "transform")
+    camera, view, projection = _view_and_projection(r, data, transform, target)
 
     state = parse_render_state(r, r.table(data, "render_state", ""), RenderState(), "render_state")
     material = parse_material(r, r.table(data, "material", ""))
@@ -108,16 +92,45 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
     blocks = [_block(r, t, i, frame) for i, t in enumerate(block_tables)]
     if blocks and heightfield is None:
         raise SceneError(path, "heightfield", None, "required when the scene has [[block]] tables")
-    # What the GPU gets is float32: World·View (and, with normals, its inverse-transpose) must fit.
+    _check_world_views(r, (draws, draw_tables), (blocks, block_tables), transform, camera, view, heightfield)
+    items = _in_file_order(path, order, draws, blocks)
+    return Scene(path=path, target=target, world=world, view=view, projection=projection, camera=camera,
+                 render_state=state, material=material, lights=tuple(lights), items=tuple(items),
+                 heightfield=heightfield)
+
+
+def _view_and_projection(r: Reader, data: dict, transform: dict, target: Target) -> tuple:
+    """(camera or None, View, Projection): from [camera] (D3DX's LookAtLH and PerspectiveFovLH, which must
+    fit float32) or from transform.view and transform.projection, never both."""
+    if data.get("camera") is None:
+        return None, r.matrix(transform, "view", "transform"), r.matrix(transform, "projection", "transform")
+    for k in ("view", "projection"):
+        if k in transform:
+            raise SceneError(r.path, "transform", k, "give either [camera] or transform.view/projection, not both")
+    camera = _camera(r, r.table(data, "camera", ""))
+    view, projection = camera.view(), camera.projection(target.width, target.height)
+    if not fits_f32(view):
+        raise r.err("camera", "eye", "the view matrix (D3DXMatrixLookAtLH) overflows 32-bit floats")
+    if not fits_f32(projection):
+        bad = "fov_y" if not fits_f32(projection[:2, :2]) else "far"
+        raise r.err("camera", bad, "the projection (D3DXMatrixPerspectiveFovLH) overflows 32-bit floats "
+                                   f"(fov_y {camera.fov_y:g}, near {camera.near:g}, far {camera.far:g})")
+    return camera, view, projection
+
+
+def _check_world_views(r: Reader, draws: tuple, blocks: tuple, transform: dict, camera, view, heightfield) -> None:
+    """What the GPU gets is float32: each item's World·View (and, with normals, its inverse-transpose)
+    must fit, blamed on the key that made it. `draws`, `blocks`: (items, their tables)."""
     view_key = ("camera", "eye") if camera is not None else ("transform", "view")
-    for items_, tables in ((draws, draw_tables), (blocks, block_tables)):
+    first_block = blocks[0][0] if blocks[0] else None
+    for items_, tables in (draws, blocks):
         for item, t in zip(items_, tables):
             blame = (item.where, "world") if "world" in t else (item.where, "view") if "view" in t else (
                 ("transform", "world") if "world" in transform else view_key)
             item_view = view if item.view is None else item.view
             if isinstance(item, Block):
                 _check_block_extent(r, item, t, heightfield)
-                wv = d3d.translation(*blocks[0].origin) @ item.world @ item_view   # as blocks.block_draw
+                wv = d3d.translation(*first_block.origin) @ item.world @ item_view   # as blocks.block_draw
                 has_normal = True
             elif item.fvf.rhw:
                 continue                       # pre-transformed: World and View never touch it
@@ -126,18 +139,17 @@ def parse_scene(data: dict, path, order: Optional[list] = None) -> Scene:
                 has_normal = item.fvf.normal
             check_world_view(r, wv, has_normal, *blame)
 
-    # TOML keeps [[draw]] and [[block]] apart; the file order between them comes from the headers.
-    if order is not None and draws and blocks:
-        if sorted(order) != sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
-            raise SceneError(path, "draw", None, "cannot tell the file order of draws and blocks: write "
-                                                 "each as its own [[draw]] / [[block]] table")
-        it = {"draw": iter(draws), "block": iter(blocks)}
-        items = [next(it[kind]) for kind in order]
-    else:
-        items = draws + blocks
-    return Scene(path=path, target=target, world=world, view=view, projection=projection, camera=camera,
-                 render_state=state, material=material, lights=tuple(lights), items=tuple(items),
-                 heightfield=heightfield)
+
+def _in_file_order(path: Path, order: Optional[list], draws: list, blocks: list) -> list:
+    """TOML keeps [[draw]] and [[block]] apart; the file order between them comes from the headers
+    (`order`, from load_scene's look at the raw text)."""
+    if order is None or not draws or not blocks:
+        return draws + blocks
+    if sorted(order) != sorted(["draw"] * len(draws) + ["block"] * len(blocks)):
+        raise SceneError(path, "draw", None, "cannot tell the file order of draws and blocks: write "
+                                             "each as its own [[draw]] / [[block]] table")
+    it = {"draw": iter(draws), "block": iter(blocks)}
+    return [next(it[kind]) for kind in order]
 
 
 def parse_target(r: Reader, t: dict) -> Target:
