@@ -256,7 +256,8 @@ def test_loader_gives_scene_or_scene_error(data):
     check_drawable(scene)
 
 
-@settings(max_examples=100, deadline=None)
+# 50 + 50 examples: the hundred the one test of "any value" had, split between tables and not.
+@settings(max_examples=50, deadline=None)
 @given(st.one_of(scalars, st.lists(anything, max_size=4)))
 def test_a_value_that_is_not_a_table_is_a_scene_error(data):
     """Not even a table (a number, a string, a date, a list, a list of tables): a SceneError, never a Scene
@@ -267,7 +268,7 @@ def test_a_value_that_is_not_a_table_is_a_scene_error(data):
     _one_line_naming_the_file(e.value)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=50, deadline=None)
 @given(st.dictionaries(st.text(max_size=6), anything, max_size=3))
 def test_a_table_of_anything_is_a_drawable_scene_or_a_scene_error(data):
     """Any keys with any values: a Scene that is safe to draw (the empty table is one), or a one-line
