@@ -7,6 +7,7 @@ probe reads the window's back buffer just before glfw.swap_buffers shows it.
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 
@@ -97,6 +98,9 @@ with d3d9.Device(32, 24, window=True, title="keys") as device:
 def test_esc_closes_a_window_device_and_ctrl_c_ends_it_with_one_line(xvfb):
     """Bugs caught: Esc did nothing in a device window (the lab quits on it), and Ctrl+C in a student's
     loop printed a traceback from inside Present() instead of the CLI's one line and exit 130."""
-    r = subprocess.run([sys.executable, "-c", KEYS], env=xvfb, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    # SIGINT's default disposition in the child: a background job (nohup, `make test &`) starts with it
+    # ignored, the device then leaves Ctrl+C alone, and the loop below would never end
+    r = subprocess.run([sys.executable, "-c", KEYS], env=xvfb, cwd=ROOT, capture_output=True, text=True, timeout=120,
+                       preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert r.stdout == "after A: False\nafter Esc: True\n", r.stdout + r.stderr
     assert (r.returncode, r.stderr) == (130, "error: interrupted (Ctrl+C)\n")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -166,8 +167,10 @@ def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
     code = ("import signal, sys; from app.exercises import blocks, run; real = run.Device.Present\n"
             "def present(self):\n    signal.raise_signal(signal.SIGINT)\n    return real(self)\n"
             "run.Device.Present = present\nsys.exit(blocks.main(['--width', '32', '--height', '24']))\n")
+    # SIGINT's default disposition in the child: a background job (nohup, `make test &`) starts with it
+    # ignored, and the Ctrl+C below would never arrive
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(), capture_output=True, text=True,
-                       timeout=120)
+                       timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert (r.returncode, r.stdout, r.stderr) == (130, "", "error: interrupted (Ctrl+C)\n")
     assert list(tmp_path.iterdir()) == []
 
