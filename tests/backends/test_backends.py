@@ -73,6 +73,22 @@ def test_specular_positions_tell_the_models_apart():
             assert np.abs(f[a] - f[b]).max() > 0.1, (a, b)
 
 
+def test_a_cone_of_zero_width_lights_nothing_on_its_axis(backend):
+    """Theta = Phi = 0 and a vertex on the spot's axis: rho = 1 = cos(Phi/2) exactly, in float32 as in
+    float64 (L = (0, 0, -1) exactly), so D3D9's Spot is 0 there (rho <= cos(Phi/2)): black, never the 0/0 of
+    the falloff formula. Since inputs are float32, this is the one edge a test can hit exactly (the case
+    below no longer is: float32(Phi) moves cos(Phi/2) off 4/5). Catches rho == cos(Phi/2) taking the
+    falloff branch."""
+    light = {"type": "spot", "diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [0.25, 0.25, 0.25, 1.0],
+             "position": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0], "range": 100.0, "attenuation0": 1.0,
+             "theta": 0.0, "phi": 0.0, "falloff": 1.0}
+    mat = {"diffuse": [1.0, 1.0, 1.0, 1.0], "ambient": [1.0, 1.0, 1.0, 1.0]}
+    sc = lighting_cases.scene(lighting_cases.points([[0.0, 0.0, 4.0]], [[0.0, 0.0, -1.0]]), [light], mat)
+    c0, _ = backend.colors(sc)
+    assert np.all(np.isfinite(c0))
+    np.testing.assert_allclose(c0[:1], [[0, 0, 0, 1]], atol=2e-6)
+
+
 def test_spot_theta_equal_phi_exactly_on_the_edge(backend):
     """Theta = Phi and a vertex exactly on the cone (rho = 4/5 = cos(Phi/2), exact in float32 and
     float64): D3D9's Spot is 0 there (rho <= cos(Phi/2)), never the 0/0 of the falloff formula."""
