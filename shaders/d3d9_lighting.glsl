@@ -1,16 +1,17 @@
 // Direct3D 9 fixed-function lighting (../shared/spec/d3d9-lighting.md), in view space.
 //
 // One source serves both kinds of variant. A specialised variant gets its state as #defines from the
-// variant key (app/gl/variants.py), so every `if` below on a state folds to a constant and the light list
+// variant key (app/plan/variants.py), so every `if` below on a state folds to a constant and the light list
 // is unrolled into exactly the calls its lights need (the lights that reach the draw, by type). The uber
 // variant (UBER 1) reads the same states from the Draw block and loops over all eight lights with
 // runtime branches.
 //
 // Values come in two std140 uniform blocks, written by the renderer only when they change: Lights (the
 // lights that reach the draw, in slot order) and Draw (transforms, material, D3DRS_AMBIENT and what is
-// constant per draw, such as Ce + Ca·Ga). A specialised per-pixel fragment stage may read its lights'
-// values from flat varyings instead (LIGHT0..LIGHT7, defined by app/gl/variants.py): the same values,
-// passed through unchanged by the vertex stage.
+// constant per draw, such as Ce + Ca·Ga). Their declarations, struct Light and LIGHT_SLOTS (8) come
+// before this file, generated from the one table of their layout (app/gl/blocks.py). A specialised
+// per-pixel fragment stage may read its lights' values from flat varyings instead (LIGHT0..LIGHT7,
+// defined by app/gl/variants.py): the same values, passed through unchanged by the vertex stage.
 
 #define LIGHT_DIRECTIONAL 0
 #define LIGHT_POINT 1
@@ -18,44 +19,6 @@
 #define SOURCE_MATERIAL 0
 #define SOURCE_COLOR1 1
 #define SOURCE_COLOR2 2
-
-// One D3DLIGHT9, moved to view space on the CPU (float64, then float32).
-struct Light {
-    vec4 diffuse;       // rgb used
-    vec4 specular;      // rgb used (Specular.a plays no part)
-    vec4 ambient;       // rgb used
-    vec4 position;      // xyz: view space; w: Range
-    vec4 direction;     // xyz: view space, unit length, where the light points; w: Falloff
-    vec4 attenuation;   // Attenuation0, 1, 2
-    vec4 cone;          // cos(Theta/2), cos(Phi/2)
-};
-
-layout(std140) uniform Lights {
-    Light u_light[8];
-    ivec4 u_light_type[2];      // uber: the type of slot i is u_light_type[i / 4][i % 4]
-    int u_light_count;          // uber
-};
-
-layout(std140) uniform Draw {
-    mat4 u_world_view;          // uploaded transposed, so `v * M` reads as D3D's row-vector v·M
-    mat4 u_projection;
-    mat3 u_normal_matrix;       // upper-left 3x3 of the inverse-transpose of the 4x4 World·View (CPU)
-    vec4 u_mat_diffuse;         // D3DMATERIAL9
-    vec4 u_mat_ambient;
-    vec4 u_mat_specular;
-    vec4 u_mat_emissive;
-    vec4 u_global_ambient;      // D3DRS_AMBIENT as a colour (Ga)
-    vec4 u_base_color;          // Ce + Ca·Ga, folded on the CPU, for Ca and Ce both from the material
-    vec2 u_pixel_offset;        // (1/width, 1/height): D3D pixel centres sit on integers, GL's on +0.5
-    float u_mat_power;
-    int u_lighting;             // uber only, from here on
-    int u_specular;
-    int u_reflect;
-    int u_localviewer;
-    int u_normalizenormals;
-    int u_has_normal;
-    ivec4 u_sources;            // diffuse, specular, ambient, emissive material sources
-};
 
 #if UBER
 #define STATE_LIGHTING (u_lighting != 0)
@@ -139,7 +102,7 @@ float finite1(float v) { return clamp(v, -D3D_FLT_MAX, D3D_FLT_MAX); }
 vec3 finite3(vec3 v) { return bounded3(v); }
 #else
 // GUARDS 0: the CPU proved for this draw and these values that no product or sum of the light loop can
-// come near ±FLT_MAX (app/gl/variants.py, light_sums_bounded), so every clamp here would return its
+// come near ±FLT_MAX (app/plan/variants.py, light_sums_bounded), so every clamp here would return its
 // argument unchanged: the variant leaves them out, and the bits are the same.
 float finite1(float v) { return v; }
 vec3 finite3(vec3 v) { return v; }
@@ -236,7 +199,7 @@ void d3d_lighting(vec3 P, vec3 N, vec4 vdiffuse, vec4 vspecular, out vec4 color0
     }
     Sums s = Sums(vec3(0.0), vec3(0.0), vec3(0.0));
 #if UBER
-    for (int i = 0; i < 8; ++i) {
+    for (int i = 0; i < LIGHT_SLOTS; ++i) {
         if (i >= u_light_count) break;
         int type = u_light_type[i / 4][i % 4];
         if (type == LIGHT_DIRECTIONAL) directional_light(u_light[i], P, N, E, s);

@@ -5,7 +5,7 @@ Nothing here decides anything the renderer decides. The export plans the frame w
 given to glShaderSource (Renderer.program_sources), the vertex layout its vertex array was built with
 (renderer.vertex_layout), the bytes of its two std140 blocks, its raster state. The only work done here
 is naming: GL's names for those states and formats, and the blocks' members decoded from their bytes
-at the offsets the renderer writes them (renderer.uniform_blocks). So the export cannot drift from what
+at the offsets the renderer writes them (blocks.uniform_blocks). So the export cannot drift from what
 `render` draws: tests/gl/test_export.py replays it in a fresh context and requires the same pixels.
 """
 from __future__ import annotations
@@ -18,7 +18,9 @@ import moderngl
 import numpy as np
 
 from ..scene import Scene
-from .renderer import POLYGON_MODES, Renderer, fragment_uniforms_gathered, uniform_blocks, vertex_layout
+from .blocks import uniform_blocks
+from .raster import POLYGON_MODES
+from .renderer import Renderer, fragment_uniforms_gathered, vertex_layout
 from .variants import TARGETS, retarget
 
 # GL's names for the values the renderer hands moderngl.
@@ -174,9 +176,9 @@ def decode_block(data: bytes, members) -> dict:
     return out
 
 
-def gl_raster_state(state: tuple) -> dict:
-    """The renderer's raster_state() in GL's names."""
-    cull, depth, zwrite, fill, provoking = state
+def gl_raster_state(state) -> dict:
+    """The renderer's raster_state() (a RasterState) in GL's names."""
+    cull, depth, zwrite, fill, provoking = state.cull, state.depth, state.zwrite, state.fill, state.provoking
     return {"cull_face": GL_CULL_FACES[cull] if cull else None, "front_face": "GL_CCW",
             "depth_test": depth is not None, "depth_func": GL_DEPTH_FUNCS[depth] if depth else None,
             "depth_mask": bool(zwrite), "polygon_mode": GL_POLYGON_MODES[fill],

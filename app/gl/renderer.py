@@ -2,9 +2,9 @@
 
 It sets GL up the way D3D9 would draw: an offscreen framebuffer with a 24-bit depth buffer, the first
 vertex provoking flat shading (GL's last everywhere else, where it changes nothing), LESSEQUAL, D3D's
-cull and fill modes, and the shaders of app/gl/variants.py (clip-space remap and half-pixel shift in
-the vertex shader). Vertex streams go to GL as the bytes of
-the D3D FVF vertices, unconverted.
+cull and fill modes (raster.py), the shaders of app/gl/variants.py (clip-space remap and half-pixel
+shift in the vertex shader) and the two uniform blocks (blocks.py). Vertex streams go to GL as the bytes
+of the D3D FVF vertices, unconverted.
 
 An unchanged frame costs no more than its draw calls. A frame is turned into a plan once (plan_frame):
 per draw its program, its vertex array (built once per program and buffers, kept with the buffers),
@@ -14,7 +14,6 @@ written only when its bytes differ from what its buffer holds, a GL state only w
 """
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import re
 import time
@@ -25,54 +24,19 @@ import numpy as np
 
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
-from .contexts import gl_proc_address, make_current
-from .variants import LIGHT_TYPE_ORDER, SOURCE_CODES, VariantKey, assemble, draw_variant, state_lights
+from ..plan.variants import VariantKey, draw_variant, state_lights
+from .blocks import DRAW_BINDING, LIGHTS_BINDING, draw_block, lights_block
+from .contexts import make_current
+from .raster import (GL_FRONT_AND_BACK, POLYGON_MODES, RasterState, apply_raster_state, offscreen_framebuffer,
+                     polygon_mode_function, raster_state, read_frame, release_framebuffer)
+from .variants import assemble
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
                    "trianglefan": moderngl.TRIANGLE_FAN}
-DEPTH_FUNCS = {"never": "0", "less": "<", "equal": "==", "lessequal": "<=", "greater": ">",
-               "notequal": "!=", "greaterequal": ">=", "always": "1"}
 ATTRIBUTE_FORMATS = {"position": ("3f", "in_position"), "normal": ("3f", "in_normal"),
                      "diffuse": ("4f1", "in_diffuse"), "specular": ("4f1", "in_specular")}
 ATTRIBUTE_SIZES = {"3f": 12, "4f": 16, "4f1": 4}
 UPLOADS = ("up", "static")
-GL_FRONT_AND_BACK = 0x0408
-POLYGON_MODES = {"point": 0x1B00, "wireframe": 0x1B01, "solid": 0x1B02}   # D3DFILLMODE -> GL_POINT/LINE/FILL
-LIGHTS_BINDING, DRAW_BINDING = 0, 1      # uniform block binding points of "Lights" and "Draw"
-
-# std140 layouts of the two blocks (shaders/d3d9_lighting.glsl), in 4-byte words.
-LIGHT_WORDS = 28                         # struct Light: 7 vec4
-LIGHT_FIELD = {"diffuse": 0, "specular": 4, "ambient": 8, "position": 12, "range": 15, "direction": 16,
-               "falloff": 19, "attenuation": 20, "cone": 24}
-LIGHTS_TYPES, LIGHTS_COUNT, LIGHTS_WORDS = 8 * LIGHT_WORDS, 8 * LIGHT_WORDS + 8, 8 * LIGHT_WORDS + 12
-DRAW_FIELD = {"world_view": 0, "projection": 16, "normal_matrix": 32, "mat_diffuse": 44, "mat_ambient": 48,
-              "mat_specular": 52, "mat_emissive": 56, "global_ambient": 60, "base_color": 64,
-              "pixel_offset": 68, "mat_power": 70, "lighting": 71, "specular": 72, "reflect": 73,
-              "localviewer": 74, "normalizenormals": 75, "has_normal": 76, "sources": 80}
-DRAW_WORDS = 84
-DRAW_TYPES = {"world_view": "mat4", "projection": "mat4", "normal_matrix": "mat3", "pixel_offset": "vec2",
-              "mat_power": "float", "sources": "ivec4", **{k: "int" for k in ("lighting", "specular", "reflect",
-                                                                              "localviewer", "normalizenormals",
-                                                                              "has_normal")}}
-LIGHT_STRUCT = ("diffuse", "specular", "ambient", "position", "direction", "attenuation", "cone")  # vec4 each
-
-
-def uniform_blocks() -> dict:
-    """{block name: (binding, size in bytes, [(GLSL member name, GLSL type, byte offset)])}: the std140
-    layout lights_block and draw_block write, member by member as GL names them (u_light[2].position),
-    for the porters' export (app/gl/export.py). A vector's words follow each other; a matrix is its
-    columns, each starting on 16 bytes."""
-    lights = [(f"u_light[{i}].{m}", "vec4", 4 * (i * LIGHT_WORDS + LIGHT_FIELD[m]))
-              for i in range(8) for m in LIGHT_STRUCT]
-    lights += [(f"u_light_type[{k}]", "ivec4", 4 * LIGHTS_TYPES + 16 * k) for k in range(2)]
-    lights.append(("u_light_count", "int", 4 * LIGHTS_COUNT))
-    draw = [(f"u_{name}", DRAW_TYPES.get(name, "vec4"), 4 * word) for name, word in DRAW_FIELD.items()]
-    return {"Lights": (LIGHTS_BINDING, 4 * LIGHTS_WORDS, lights), "Draw": (DRAW_BINDING, 4 * DRAW_WORDS, draw)}
-
-
-def _mat4(m: np.ndarray) -> np.ndarray:
-    """A D3D row-major matrix for GLSL's `v * M`: column-major storage is the transpose's rows."""
-    return np.asarray(m, dtype=np.float64).T.reshape(16)
 
 
 def fragment_uniforms_gathered(info: dict) -> bool:
@@ -95,34 +59,6 @@ def fragment_uniforms_gathered(info: dict) -> bool:
     return m is not None and int(m.group(1)) < 23
 
 
-def polygon_mode_function(ctx: moderngl.Context):
-    """glPolygonMode for `ctx` (moderngl wraps no GL_POINT fill): like D3D9's FILLMODE it applies after
-    culling, for points as for lines."""
-    addr = gl_proc_address(ctx, "glPolygonMode")
-    if not addr:
-        raise RuntimeError("glPolygonMode not found for this context")
-    return ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)(addr)
-
-
-def offscreen_framebuffer(ctx: moderngl.Context, size) -> moderngl.Framebuffer:
-    """The render target D3D9's frame lands in: RGBA8 colour and a 24-bit depth buffer."""
-    return ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)],
-                           depth_attachment=ctx.depth_renderbuffer(size))
-
-
-def release_framebuffer(fbo) -> None:
-    for a in (*fbo.color_attachments, fbo.depth_attachment):
-        a.release()
-    fbo.release()
-
-
-def read_frame(fbo, size) -> np.ndarray:
-    """(H, W, 4) uint8 RGBA. Memory row 0 is D3D's top row (the y mirror in the clip-space remap), so no
-    flip is needed."""
-    data = fbo.read(components=4, alignment=1)
-    return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
-
-
 def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
     """[(FVF field, moderngl format, GLSL attribute or None, byte offset)] of `draw`'s vertex as `prog`
     reads it: the D3D FVF bytes unconverted (D3DCOLOR as 4 normalized bytes, b, g, r, a), a field the
@@ -135,107 +71,6 @@ def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
         out.append((field, f, name if prog.get(name, None) is not None else None, offset))
         offset += ATTRIBUTE_SIZES[f]
     return out
-
-
-def raster_state(st: d3d.RenderState, shade: str) -> tuple:
-    """D3D9's cull, depth and fill states as the GL state they set, for a clip space whose y is mirrored:
-    (cull face or None, depth func or None, depth writes, polygon mode, provoking vertex)."""
-    # GL's window y runs with D3D's screen y (see d3d9.vert), which mirrors the on-screen turning:
-    # D3D's counter-clockwise is GL's clockwise, i.e. GL's back face.
-    cull = None if st.cullmode == "none" else ("back" if st.cullmode == "ccw" else "front")
-    # Flat shading takes D3D9's first vertex. The provoking vertex changes nothing else (smooth varyings,
-    # and a per-pixel variant's flat light values, which every vertex carries alike), and llvmpipe draws
-    # faster with GL's default, the last vertex.
-    provoking = moderngl.FIRST_VERTEX_CONVENTION if shade == "flat" else moderngl.LAST_VERTEX_CONVENTION
-    return (cull, DEPTH_FUNCS[st.zfunc] if st.zenable else None, bool(st.zwriteenable),
-            POLYGON_MODES[st.fillmode], provoking)
-
-
-def apply_raster_state(ctx, fbo, polygon_mode, state: tuple, current: Optional[tuple]) -> None:
-    """Set the GL state of raster_state() that differs from `current` (None: unknown, set all)."""
-    cull, depth, zwrite, fill, provoking = state
-    if current is None or current[0] != cull:
-        if cull is None:
-            ctx.disable(moderngl.CULL_FACE)
-        else:
-            ctx.enable(moderngl.CULL_FACE)
-            ctx.front_face = "ccw"
-            ctx.cull_face = cull
-    if current is None or current[1] != depth:
-        if depth is None:
-            ctx.disable(moderngl.DEPTH_TEST)
-        else:
-            ctx.enable(moderngl.DEPTH_TEST)
-            ctx.depth_func = depth
-    if current is None or current[2] != zwrite:
-        fbo.depth_mask = zwrite
-    if current is None or current[3] != fill:
-        polygon_mode(GL_FRONT_AND_BACK, fill)
-    if current is None or current[4] != provoking:
-        ctx.provoking_vertex = provoking
-
-
-def apply_render_state(ctx, st: d3d.RenderState, fbo, polygon_mode) -> None:
-    """All of D3D9's cull, depth and fill states at once, the first vertex provoking (as the legacy
-    renderer, which shades flat with glShadeModel, needs it for every draw)."""
-    apply_raster_state(ctx, fbo, polygon_mode, raster_state(st, "flat"), None)
-
-
-def lights_block(lights: list) -> bytes:
-    """The Lights block for `lights` (ViewLights in slot order): values float64 -> float32."""
-    w = np.zeros(LIGHTS_WORDS, dtype=np.float64)
-    types = np.zeros(8, dtype=np.int32)
-    for i, v in enumerate(lights):
-        L, b, f = v.light, i * LIGHT_WORDS, LIGHT_FIELD
-        w[b + f["diffuse"]: b + f["diffuse"] + 4] = L.diffuse
-        w[b + f["specular"]: b + f["specular"] + 4] = L.specular
-        w[b + f["ambient"]: b + f["ambient"] + 4] = L.ambient
-        w[b + f["position"]: b + f["position"] + 3] = v.position
-        w[b + f["range"]] = L.range
-        w[b + f["direction"]: b + f["direction"] + 3] = v.direction
-        w[b + f["falloff"]] = L.falloff
-        w[b + f["attenuation"]: b + f["attenuation"] + 3] = (L.attenuation0, L.attenuation1, L.attenuation2)
-        w[b + f["cone"]: b + f["cone"] + 2] = (v.cos_half_theta, v.cos_half_phi)
-        types[i] = LIGHT_TYPE_ORDER.index(L.type)
-    out = w.astype(np.float32)
-    ints = out.view(np.int32)
-    ints[LIGHTS_TYPES: LIGHTS_TYPES + 8] = types
-    ints[LIGHTS_COUNT] = len(lights)
-    return out.tobytes()
-
-
-def draw_block(state, draw: Draw, world_view: np.ndarray, size) -> bytes:
-    """The Draw block of `draw` under `state` (Scene.state_at: its View, Projection, material): transforms, material, D3DRS_AMBIENT, Ce + Ca·Ga (folded in float32, as the
-    shader would compute it, for draws where both come from the material) and, for the uber variant, the
-    states the specialised ones bake in."""
-    w = np.zeros(DRAW_WORDS, dtype=np.float64)
-    f = DRAW_FIELD
-    m, st, fvf = state.material, draw.render_state, draw.fvf
-    w[f["world_view"]: f["world_view"] + 16] = _mat4(world_view)
-    w[f["projection"]: f["projection"] + 16] = _mat4(state.projection)
-    nm = d3d.normal_matrix(world_view)
-    for c in range(3):                                   # std140 mat3: three vec4-aligned columns
-        w[f["normal_matrix"] + 4 * c: f["normal_matrix"] + 4 * c + 3] = nm[:, c]
-    ga = d3d.d3dcolor_to_rgba([st.ambient])[0]
-    for name, value in (("mat_diffuse", m.diffuse), ("mat_ambient", m.ambient), ("mat_specular", m.specular),
-                        ("mat_emissive", m.emissive), ("global_ambient", ga)):
-        w[f[name]: f[name] + 4] = value
-    with np.errstate(over="ignore"):           # float32, as the shader would (an inf saturates, as FLT_MAX)
-        f32 = lambda v: np.asarray(v, np.float64).astype(np.float32)
-        base = f32(m.emissive[:3]) + f32(m.ambient[:3]) * f32(ga[:3])
-    w[f["base_color"]: f["base_color"] + 3] = np.clip(base.astype(np.float64), -d3d.FLT_MAX, d3d.FLT_MAX)
-    w[f["pixel_offset"]: f["pixel_offset"] + 2] = (1.0 / size[0], 1.0 / size[1])
-    w[f["mat_power"]] = m.power
-    with np.errstate(over="ignore"):
-        out = w.astype(np.float32)
-    ints = out.view(np.int32)
-    for name, value in (("lighting", st.lighting and not fvf.rhw), ("specular", st.specularenable),
-                        ("reflect", st.specular_model == "reflect"), ("localviewer", st.localviewer),
-                        ("normalizenormals", st.normalizenormals), ("has_normal", fvf.normal)):
-        ints[f[name]] = int(value)
-    ints[f["sources"]: f["sources"] + 4] = [SOURCE_CODES[d3d.material_source(st, which, fvf)]
-                                            for which in ("diffuse", "specular", "ambient", "emissive")]
-    return out.tobytes()
 
 
 def render_with_coverage(render, scene: Scene) -> tuple:
@@ -253,6 +88,26 @@ def render_with_coverage(render, scene: Scene) -> tuple:
     return img, np.all(first == img, axis=2), ms
 
 
+@dataclasses.dataclass(frozen=True)
+class DrawOptions:
+    """How a frame is drawn, one value through the renderer: `upload` "up" (per-draw upload, as
+    DrawIndexedPrimitiveUP: the vertices copied from user memory at every draw) or "static" (buffers made
+    once per draw), and `uber` (the uber shader for every draw instead of the specialised variants)."""
+    upload: str = "up"
+    uber: bool = False
+
+    def __post_init__(self):
+        if self.upload not in UPLOADS:
+            raise ValueError(f"upload must be one of {UPLOADS}, got {self.upload!r}")
+
+
+@dataclasses.dataclass
+class UniformBuffer:
+    """One uniform block's buffer and the bytes it holds now (written only when they change)."""
+    buffer: moderngl.Buffer
+    data: bytes
+
+
 @dataclasses.dataclass
 class Step:
     """One draw of a plan: everything its replay needs, nothing it must compute."""
@@ -260,7 +115,7 @@ class Step:
     vao: moderngl.VertexArray
     mode: int
     count: int                                    # indices (or vertices) to draw: a stream's VAO outlives sizes
-    state: tuple                                  # raster_state()
+    state: RasterState
     blocks: tuple                                 # ((binding, block key, bytes), ...)
     stream: Optional[tuple] = None                # per-draw upload: (vbo, ibo) to refill from draw
     key: Optional[VariantKey] = None              # the variant vao.program compiles
@@ -271,7 +126,7 @@ class Plan:
     """A frame as GL calls: valid while scene, draws and options are the same objects."""
     scene: Scene
     draws: object
-    how: tuple                                    # (upload, uber, fbo, size)
+    how: tuple                                    # (DrawOptions, fbo, size)
     clear: tuple
     steps: list
 
@@ -288,7 +143,7 @@ class Renderer:
         self._static: dict = {}            # id(draw) -> (draw, (vbo, ibo)): static buffers
         self._streams: list = []           # per-draw upload: one (vbo, ibo) per position in the frame
         self._vaos: dict = {}              # (program, vbo, ibo) GL names -> VertexArray
-        self._blocks: dict = {}            # block key -> [uniform buffer, the bytes it holds]
+        self._blocks: dict = {}            # block key -> UniformBuffer
         self._frame = (None, [])           # (scene, its draws) when draw_frame is given no draws
         self._plan: Optional[Plan] = None
         self.make_current()   # the state below belongs to this context, whatever was current before
@@ -351,11 +206,11 @@ class Renderer:
         """The uniform buffer `key`, holding `data` (written only when it held something else)."""
         entry = self._blocks.get(key)
         if entry is None:
-            entry = self._blocks[key] = [self.ctx.buffer(data), data]
-        elif entry[1] != data:
-            entry[0].write(data)
-            entry[1] = data
-        return entry[0]
+            entry = self._blocks[key] = UniformBuffer(self.ctx.buffer(data), data)
+        elif entry.data != data:
+            entry.buffer.write(data)
+            entry.data = data
+        return entry.buffer
 
     def _bind_blocks(self, blocks, bound: Optional[dict] = None) -> None:
         """Bind each (binding, key, bytes); `bound`: what this frame bound so far (skip the same again)."""
@@ -460,8 +315,9 @@ class Renderer:
             self._fbo = offscreen_framebuffer(self.ctx, size)
         return self._fbo
 
-    def plan_frame(self, scene: Scene, upload: str, uber: bool, draws, fbo, size) -> Plan:
+    def plan_frame(self, scene: Scene, options: DrawOptions, draws, fbo, size) -> Plan:
         """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
+        static = options.upload == "static"
         frame = self._scene_draws(scene) if draws is None else draws
         in_view = {}                       # the enabled lights in view space, once per (lights, View)
         # A fixed-point colour buffer (ours, RGBA8) saturates what is written to it, as the GL spec says.
@@ -473,23 +329,23 @@ class Renderer:
             if lights is None:
                 lights = in_view[id(state.lights), id(state.view)] = state_lights(state)
             world_view = draw.world @ state.view
-            key, mine = draw_variant(lights, draw, world_view, state.material, uber)
+            key, mine = draw_variant(lights, draw, world_view, state.material, options.uber)
             prog = self.program(key, target_clamps=clamps)
-            buffers = self._static_buffers(draw) if upload == "static" else self._stream(i, draw)
+            buffers = self._static_buffers(draw) if static else self._stream(i, draw)
             # Draws whose block bytes are the same (the terrain's blocks) share the buffer: no rebinding.
             blocks = tuple((binding, shared.setdefault((binding, data), (kind, i)), data) for binding, kind, data in
                            ((LIGHTS_BINDING, "lights", lights_block(mine)),
                             (DRAW_BINDING, "draw", draw_block(state, draw, world_view, size))))
             steps.append(Step(draw, self._vertex_array(prog, draw, buffers), PRIMITIVE_MODES[draw.primitive],
                               draw.index_count, raster_state(draw.render_state, key.shade), blocks,
-                              None if upload == "static" else buffers, key))
-        if upload == "static":
+                              None if static else buffers, key))
+        if static:
             # Static buffers live as long as their draws are drawn: a frame without them frees them.
             drawn = {id(d) for d in frame}
             for k in [k for k in self._static if k not in drawn]:
                 self._release_buffers(self._static.pop(k))
         clear = (*d3d.d3dcolor_to_rgba([scene.target.clear])[0], scene.target.clear_z)
-        return Plan(scene, draws, (upload, uber, fbo, size), clear, steps)
+        return Plan(scene, draws, (options, fbo, size), clear, steps)
 
     def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None,
                    clear: bool = True) -> None:
@@ -497,25 +353,27 @@ class Renderer:
 
         clear=False draws on top of what `fbo` holds, depth included. Each draw uses the View,
         Projection, material and lights in force at it (Scene.state_at)."""
-        if upload not in UPLOADS:
-            raise ValueError(f"upload must be one of {UPLOADS}, got {upload!r}")
+        options = DrawOptions(upload, uber)
         self.make_current()
-        self._draw_frame(scene, upload, uber, draws, fbo, clear)
+        self._draw_frame(scene, options, draws, fbo, clear)
 
     def plan(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> Plan:
         """The plan draw_frame replays for these arguments: the last one while they are the same objects,
         else a new one (plan_frame). Its vertex arrays stay valid until another plan frees their buffers."""
+        return self._plan_for(scene, DrawOptions(upload, uber), draws, fbo)
+
+    def _plan_for(self, scene: Scene, options: DrawOptions, draws, fbo) -> Plan:
         size = (scene.target.width, scene.target.height)
         plan = self._plan
         if (plan is None or plan.scene is not scene or plan.draws is not draws
-                or plan.how != (upload, uber, fbo, size)):
-            plan = self._plan = self.plan_frame(scene, upload, uber, draws, fbo, size)
+                or plan.how != (options, fbo, size)):
+            plan = self._plan = self.plan_frame(scene, options, draws, fbo, size)
         return plan
 
-    def _draw_frame(self, scene, upload, uber, draws, fbo, clear=True) -> None:
+    def _draw_frame(self, scene, options: DrawOptions, draws, fbo, clear=True) -> None:
         size = (scene.target.width, scene.target.height)
         target = fbo or self._framebuffer(size)
-        self._replay(self.plan(scene, upload, uber, draws, fbo), target, size, clear)
+        self._replay(self._plan_for(scene, options, draws, fbo), target, size, clear)
 
     def _replay(self, plan: Plan, fbo, size, clear: bool = True) -> None:
         ctx = self.ctx
@@ -532,9 +390,9 @@ class Renderer:
             apply_raster_state(ctx, fbo, self._polygon_mode, step.state, current)
             current = step.state
             step.vao.render(step.mode, vertices=step.count)
-        if current is not None and current[3] != POLYGON_MODES["solid"]:
+        if current is not None and current.fill != POLYGON_MODES["solid"]:
             self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
-        if current is not None and current[4] != moderngl.FIRST_VERTEX_CONVENTION:
+        if current is not None and current.provoking != moderngl.FIRST_VERTEX_CONVENTION:
             ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
 
     def read(self, scene: Scene) -> np.ndarray:
@@ -599,8 +457,8 @@ class Renderer:
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()
-        for buf, _ in self._blocks.values():
-            buf.release()
+        for entry in self._blocks.values():
+            entry.buffer.release()
         self._blocks.clear()
         for p in self.programs.values():
             p.release()

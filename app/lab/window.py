@@ -11,13 +11,14 @@ import functools
 import re
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
 from ..files import count, write_image
-from ..gl.contexts import ContextError, GlfwError, create_window
+from ..gl.contexts import ContextError, GlfwError, create_window, destroy_window
 from ..scene import Scene
 from .keys import key_help
 from .state import LabState
@@ -167,21 +168,33 @@ class TitleClock:
             self.title = title
 
 
-def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[int] = None,
-        shot: Optional[Path] = None, shot_dir: Path = Path("."), hidden: bool = False, say=print,
-        news=print) -> int:
-    """The window loop of `python -m app lab`: `frames` frames (None: until closed), the last one saved
-    to `shot` if given, P/F12 screenshots into `shot_dir`. `say` answers the user's requests, `news`
-    prints the change log and diagnostics (module doc)."""
-    state = LabState(scene, shot_dir=shot_dir)
+@dataclass(frozen=True)
+class LabOptions:
+    """How `python -m app lab` runs its window: `width` x `height`, `frames` frames (None: until closed),
+    the last one saved to `shot` if given, P/F12 screenshots into `shot_dir`; `say` answers the user's
+    requests, `news` prints the change log and diagnostics (module doc)."""
+    width: int
+    height: int
+    frames: Optional[int] = None
+    shot: Optional[Path] = None
+    shot_dir: Path = Path(".")
+    hidden: bool = False
+    say: Callable[[str], None] = print
+    news: Callable[[str], None] = print
+
+
+def run(scene: Scene, scene_path, options: LabOptions) -> int:
+    """The window loop of `python -m app lab` on `scene` (read from `scene_path`)."""
+    width, height, frames, shot, say, news = (options.width, options.height, options.frames, options.shot,
+                                              options.say, options.news)
+    state = LabState(scene, shot_dir=options.shot_dir)
 
     import glfw
     try:
-        window, ctx = create_window(width, height, state.title(), visible=not hidden)
+        window, ctx = create_window(width, height, state.title(), visible=not options.hidden)
     except GlfwError as e:
         raise ContextError(f"no window: {e}") from None
     except Exception as e:   # moderngl.create_context reports failures as plain Exceptions
-        glfw.terminate()
         first = (str(e).strip().splitlines() or [type(e).__name__])[0]
         raise ContextError(f"no GL 3.3 context in the window: {first}") from None
     view = None
@@ -223,6 +236,5 @@ def run(scene: Scene, scene_path, width: int, height: int, *, frames: Optional[i
     finally:
         if view is not None:
             view.release()
-        glfw.destroy_window(window)
-        glfw.terminate()
+        destroy_window(window)
     return 0
