@@ -13,13 +13,17 @@ SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6 xv
 # glslang-tools or chromium only their tests are skipped (each says why).
 OPTIONAL_PACKAGES := libosmesa6 glslang-tools chromium
 
-.PHONY: shots test bench sysdeps venv clean
+.PHONY: shots test test-fast bench sysdeps venv clean
 
 shots: sysdeps venv
 	$(PY) -m app shots -o out
 
 test: sysdeps venv
 	$(PY) -m pytest -q
+
+# Under a minute: what is not marked slow, display or network (pyproject.toml lists the markers).
+test-fast: sysdeps venv
+	$(PY) -m pytest -q -m "not slow and not display and not network"
 
 bench: sysdeps venv
 	$(PY) -m app bench -o out/bench

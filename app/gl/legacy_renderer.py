@@ -1,7 +1,7 @@
 """The legacy renderer: the scene drawn by GL's own fixed-function lighting, as the obvious port does.
 
 A second, deliberately naive renderer beside app/gl/renderer.py. It issues the mapping of
-app/gl/legacy.py through PyOpenGL (glLightfv, glMaterialfv, glLightModel, glShadeModel,
+app/plan/legacy.py through PyOpenGL (glLightfv, glMaterialfv, glLightModel, glShadeModel,
 glColorMaterial, the client-state pointers) in its own compatibility-profile context
 (contexts.create_compat_context), while moderngl, attached to that context, keeps the framebuffer, the
 cull/depth/fill states and the read-back the GLSL renderer uses. So the two paths differ only in
@@ -9,13 +9,13 @@ lighting and in GL's fixed-function rules.
 
 PyOpenGL rather than ctypes: it is the binding pyrender and others use for exactly these calls, it
 converts NumPy arrays, and it checks glGetError after every call, raising GLError, so a state GL
-refuses can never pass unnoticed. Its calls go to the EGL context current on this thread, which is
-why PYOPENGL_PLATFORM defaults to "egl" here (before the first import of OpenGL).
+refuses can never pass unnoticed. Its calls go to the EGL context current on this thread: the context's
+maker (contexts.create_compat_context) sets PYOPENGL_PLATFORM, and OpenGL is first imported here, by a
+LegacyRenderer, once that context exists.
 """
 from __future__ import annotations
 
 import ctypes
-import os
 
 import moderngl
 import numpy as np
@@ -23,22 +23,29 @@ import numpy as np
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
 from .contexts import ContextError, make_current
-from .legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
-from .renderer import (apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame,
-                       release_framebuffer, render_with_coverage)
+from ..plan.legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
+from .raster import apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame, release_framebuffer
+from .renderer import render_with_coverage
 
-os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-try:
-    from OpenGL import GL
-except ImportError as e:   # a missing PyOpenGL, or no libOpenGL/libGL for it to load
-    GL = None
-    _IMPORT_ERROR = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-else:
-    _IMPORT_ERROR = ""
-
+GL = None                  # PyOpenGL's GL module, imported by the first LegacyRenderer (import_gl)
 MAX_LIGHTS = d3d.MAX_ACTIVE_LIGHTS
 GL_BGRA = 0x80E1
 PRIMITIVES = {"trianglelist": 0x0004, "trianglestrip": 0x0005, "trianglefan": 0x0006}
+
+
+def import_gl():
+    """PyOpenGL's GL, imported on first use: PyOpenGL picks its platform at that import, from
+    PYOPENGL_PLATFORM, which the compatibility context's maker has set by then."""
+    global GL
+    if GL is None:
+        try:
+            from OpenGL import GL as gl
+        except ImportError as e:   # a missing PyOpenGL, or no libOpenGL/libGL for it to load
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ContextError("the legacy path needs PyOpenGL (pip install -r requirements.txt): "
+                               + first) from None
+        GL = gl
+    return GL
 
 
 def _offset(draw: Draw, field: str) -> ctypes.c_void_p:
@@ -50,9 +57,7 @@ class LegacyRenderer:
     """Draws scenes with GL's fixed-function pipeline on a compatibility-profile moderngl context."""
 
     def __init__(self, ctx: moderngl.Context):
-        if GL is None:
-            raise ContextError("the legacy path needs PyOpenGL (pip install -r requirements.txt): "
-                               + _IMPORT_ERROR)
+        import_gl()
         self.ctx = ctx
         self._fbo = None
         self.make_current()

@@ -7,6 +7,7 @@ memory limits, a FIFO, file names that are not UTF-8).
 from __future__ import annotations
 
 import os
+import signal
 import struct
 import subprocess
 import sys
@@ -43,13 +44,6 @@ def app_process(*args, timeout=120, **kw):
                           text=True, timeout=timeout, **kw)
 
 
-@pytest.fixture
-def scene(tmp_path):
-    p = tmp_path / "scene.toml"
-    p.write_text(POINT.read_text())
-    return p
-
-
 def png_header_only(path: Path, width: int, height: int, bit_depth: int = 8, color_type: int = 0) -> None:
     """A tiny PNG that claims width x height (the data is one short row): what a decompression bomb looks
     like before it is decoded."""
@@ -83,24 +77,24 @@ def heightmap_scene(tmp_path, image_name="h.png") -> Path:
 
 @pytest.mark.parametrize("command", ["render", "reference"])
 @pytest.mark.parametrize("how", ["same path", "dot-dot", "symlink", "hard link"])
-def test_output_that_is_the_scene_is_refused(tmp_path, scene, capsys, command, how):
-    before = scene.read_bytes()
+def test_output_that_is_the_scene_is_refused(tmp_path, lit_scene, capsys, command, how):
+    before = lit_scene.read_bytes()
     if how == "same path":
-        out = scene
+        out = lit_scene
     elif how == "dot-dot":
         (tmp_path / "sub").mkdir()
-        out = tmp_path / "sub" / ".." / scene.name
+        out = tmp_path / "sub" / ".." / lit_scene.name
     elif how == "symlink":
         out = tmp_path / "link.png"
-        out.symlink_to(scene)
+        out.symlink_to(lit_scene)
     else:
         out = tmp_path / "hard.png"
-        os.link(scene, out)
-    rc, _, err = run(command, scene, "-o", out, capsys=capsys)
+        os.link(lit_scene, out)
+    rc, _, err = run(command, lit_scene, "-o", out, capsys=capsys)
     # a .toml name is no image name: refused for that first, before the scene is read
     why = "cannot write a .toml image" if out.suffix == ".toml" else "is the input"
     assert rc == 2 and why in one_error_line(err)
-    assert scene.read_bytes() == before
+    assert lit_scene.read_bytes() == before
 
 
 def test_output_that_is_the_height_map_is_refused(tmp_path, capsys):
@@ -135,21 +129,21 @@ def test_shots_whose_output_is_a_scene_or_its_height_map_is_refused(tmp_path, ca
 
 
 @pytest.mark.parametrize("node", ["/dev/null", "fifo"])
-def test_output_that_is_not_a_regular_file_is_refused(tmp_path, scene, capsys, node):
+def test_output_that_is_not_a_regular_file_is_refused(tmp_path, lit_scene, capsys, node):
     if node == "fifo":
         node = tmp_path / "out.png"
         os.mkfifo(node)
-    rc, _, err = run("render", scene, "-o", node, capsys=capsys)
+    rc, _, err = run("render", lit_scene, "-o", node, capsys=capsys)
     assert rc == 2 and "not a regular file" in one_error_line(err)
     assert not Path(node).is_file()            # still the device / FIFO
 
 
-def test_symlinked_output_writes_through_the_link(tmp_path, scene, capsys):
+def test_symlinked_output_writes_through_the_link(tmp_path, lit_scene, capsys):
     real = tmp_path / "real.png"
     real.write_bytes(b"old")
     link = tmp_path / "link.png"
     link.symlink_to(real)
-    rc, _, _ = run("render", scene, "-o", link, "-q", capsys=capsys)
+    rc, _, _ = run("render", lit_scene, "-o", link, "-q", capsys=capsys)
     assert rc == 0 and link.is_symlink() and Image.open(real).format == "PNG"
 
 
@@ -169,6 +163,12 @@ def test_a_signal_during_a_write_leaves_no_temporary(tmp_path):
     with pytest.raises(Terminated):
         files._atomic(tmp_path / "x.png", interrupted)
     assert temporaries(tmp_path) == [] and not (tmp_path / "x.png").exists()
+
+
+def ctrl_c_as_a_terminal_sends_it():
+    """For a child that must get SIGINT: a shell's background job (`cmd &`, nohup) starts with SIGINT
+    ignored, and Python then leaves it ignored, so a suite run that way would see no Ctrl+C at all."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 # Runs `shots` in a child whose PNG encoder signals its own process half-way through the third write:
@@ -191,19 +191,21 @@ sys.exit(cli.main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, code, words", [("SIGTERM", 143, "terminated"), ("SIGINT", 130, "interrupted")])
 def test_signal_during_shots_ends_with_one_line_and_no_temporary(tmp_path, sig, code, words):
     out = tmp_path / "out"
     scenes = sorted((SCENE_DIR / "lights").glob("*.toml"))
     p = subprocess.run([sys.executable, "-c", SIGNAL_MID_WRITE.replace("{sig}", sig), "shots", *scenes, "-o",
                         out, "-q", "--width", "32", "--height", "24"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=120)
+                       timeout=120, preexec_fn=ctrl_c_as_a_terminal_sends_it)
     assert p.returncode == code, p.stderr
     assert p.stderr.strip() == f"error: {words} ({'SIGTERM' if sig == 'SIGTERM' else 'Ctrl+C'})"
     assert temporaries(out) == []
     assert len(list(out.rglob("*.png"))) == 2          # the two scenes before the signal are complete
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, code", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_signal_during_start_up_is_one_line(sig, code):
     # The signal arrives while NumPy is being imported, long before the parser exists.
@@ -216,7 +218,7 @@ def test_signal_during_start_up_is_one_line(sig, code):
             "builtins.__import__ = imp\n"
             "runpy.run_module('app', run_name='__main__')\n")
     p = subprocess.run([sys.executable, "-c", hook, "explain", POINT], cwd=ROOT, capture_output=True, text=True,
-                       timeout=60)
+                       timeout=60, preexec_fn=ctrl_c_as_a_terminal_sends_it)
     assert p.returncode == code and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and p.stdout == ""
 
@@ -288,6 +290,7 @@ def test_one_bit_and_grey_palette_height_maps_read_as_the_grayscale_they_are(tmp
     np.testing.assert_allclose(read_heightmap(tmp_path / "grey.png"), [[0.0, 0.2], [1.0, 0.2]])
 
 
+@pytest.mark.slow
 def test_reference_that_cannot_fit_in_memory_is_refused_before_it_starts(tmp_path):
     import resource
 
@@ -300,18 +303,18 @@ def test_reference_that_cannot_fit_in_memory_is_refused_before_it_starts(tmp_pat
     assert not (tmp_path / "r.png").exists()
 
 
-def test_out_of_memory_anywhere_is_one_line(scene, tmp_path, capsys, monkeypatch):
+def test_out_of_memory_anywhere_is_one_line(lit_scene, tmp_path, capsys, monkeypatch):
     import app.reference as reference
 
     def no_memory(*a, **k):
         raise MemoryError()
     monkeypatch.setattr(reference, "render", no_memory)
-    rc, _, err = run("reference", scene, "-o", tmp_path / "r.png", capsys=capsys)
+    rc, _, err = run("reference", lit_scene, "-o", tmp_path / "r.png", capsys=capsys)
     assert rc == 2 and "out of memory" in one_error_line(err) and not (tmp_path / "r.png").exists()
 
 
 @pytest.mark.parametrize("command", ["render", "check"])
-def test_gl_failure_is_exit_3_with_one_line(scene, tmp_path, capsys, monkeypatch, command):
+def test_gl_failure_is_exit_3_with_one_line(lit_scene, tmp_path, capsys, monkeypatch, command):
     import moderngl
 
     from app.gl.renderer import Renderer
@@ -320,7 +323,7 @@ def test_gl_failure_is_exit_3_with_one_line(scene, tmp_path, capsys, monkeypatch
         raise moderngl.Error("the framebuffer is not complete (GL_FRAMEBUFFER_INCOMPLETE_ATTACHMENT)")
     monkeypatch.setattr(Renderer, "render", incomplete)
     monkeypatch.setattr(Renderer, "render_with_coverage", incomplete)
-    args = [command, scene] + (["-o", tmp_path / "x.png"] if command == "render" else [])
+    args = [command, lit_scene] + (["-o", tmp_path / "x.png"] if command == "render" else [])
     rc, _, err = run(*args, "--backend", "egl", capsys=capsys)
     assert rc == 3 and one_error_line(err) == ("error: OpenGL: the framebuffer is not complete "
                                                "(GL_FRAMEBUFFER_INCOMPLETE_ATTACHMENT)")
@@ -399,9 +402,9 @@ def test_16_bit_mid_grey_against_white_differs_at_16_bits(tmp_path, capsys):
     assert heat.dtype == np.uint8 and np.all(heat[..., :2] == 255) and np.all(heat[..., 2] > 0)
 
 
-def test_lab_screenshot_that_is_the_scene_is_refused(scene, capsys):
-    before = scene.read_bytes()
-    link = scene.with_name("shot.png")
-    link.symlink_to(scene)
-    rc, _, err = run("lab", scene, "--frames", "1", "--screenshot", link, capsys=capsys)
-    assert rc == 2 and "is the input" in one_error_line(err) and scene.read_bytes() == before
+def test_lab_screenshot_that_is_the_scene_is_refused(lit_scene, capsys):
+    before = lit_scene.read_bytes()
+    link = lit_scene.with_name("shot.png")
+    link.symlink_to(lit_scene)
+    rc, _, err = run("lab", lit_scene, "--frames", "1", "--screenshot", link, capsys=capsys)
+    assert rc == 2 and "is the input" in one_error_line(err) and lit_scene.read_bytes() == before

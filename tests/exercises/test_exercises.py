@@ -8,7 +8,9 @@ the surface); the scene files go through [[block]] and app/scene/blocks.py. Two 
 """
 from __future__ import annotations
 
+import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -85,6 +87,7 @@ def test_terrain_of_four_blocks_renders_as_one_64x64_block(shade):
     np.testing.assert_array_equal(four, single)
 
 
+@pytest.mark.slow
 def test_exercise_frame_round_trips_through_save_scene(renderer, tmp_path):
     with Device(320, 240, device="software", title="terrain") as device:
         terrain.setup(device, SHADES["flat"])
@@ -99,6 +102,7 @@ def _env(**extra):
     return {**env, **extra}
 
 
+@pytest.mark.slow
 def test_command_line_writes_what_render_writes(tmp_path):
     run = lambda *args: subprocess.run([sys.executable, "-m", *args], cwd=tmp_path, env=_env(), capture_output=True,
                                        text=True, timeout=180)
@@ -163,8 +167,10 @@ def test_ctrl_c_is_one_line_and_exit_130(tmp_path):
     code = ("import signal, sys; from app.exercises import blocks, run; real = run.Device.Present\n"
             "def present(self):\n    signal.raise_signal(signal.SIGINT)\n    return real(self)\n"
             "run.Device.Present = present\nsys.exit(blocks.main(['--width', '32', '--height', '24']))\n")
+    # SIGINT's default disposition in the child: a background job (nohup, `make test &`) starts with it
+    # ignored, and the Ctrl+C below would never arrive
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(), capture_output=True, text=True,
-                       timeout=120)
+                       timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert (r.returncode, r.stdout, r.stderr) == (130, "", "error: interrupted (Ctrl+C)\n")
     assert list(tmp_path.iterdir()) == []
 
@@ -188,33 +194,11 @@ def test_the_devices_diagnostics_print_as_warning_lines(capsys, tmp_path, monkey
 
 # --- the window: the lab's keys and camera drive the exercise's device calls -------------------------
 
-KEYS = r"""
-import atexit, json, runpy, sys
-import glfw
-
-steps = json.loads(sys.argv[1])   # {"frame": ["KEY_M", ...]}: pressed after that frame (the first has no keys yet)
-real_set_key, real_swap, hooks, shown = glfw.set_key_callback, glfw.swap_buffers, {}, [0]
-
-def set_key_callback(window, callback):
-    hooks["key"] = callback
-    return real_set_key(window, callback)
-
-def swap_buffers(window):
-    real_swap(window)
-    shown[0] += 1
-    for key in steps.get(str(shown[0]), []):
-        for action in (glfw.PRESS, glfw.RELEASE):
-            hooks["key"](window, getattr(glfw, key), 0, action, 0)
-
-glfw.set_key_callback, glfw.swap_buffers = set_key_callback, swap_buffers
-atexit.register(lambda: print(f"{shown[0]} frames shown"))
-sys.argv = sys.argv[2:]
-runpy.run_module(sys.argv[0], run_name="__main__")
-"""
+KEYS = ROOT / "tests" / "tools" / "glfw_keys.py"      # presses keys after given frames
 
 
 def _window(xvfb, tmp_path, steps, *args):
-    return subprocess.run([sys.executable, "-c", KEYS, __import__("json").dumps(steps), "app.exercises.terrain",
+    return subprocess.run([sys.executable, KEYS, json.dumps(steps), "--count-frames", "app.exercises.terrain",
                            "--window", "--width", "160", "--height", "120", *args],
                           env=xvfb, cwd=tmp_path, capture_output=True, text=True, timeout=180)
 
@@ -237,7 +221,7 @@ def test_window_frame_equals_the_headless_frame(xvfb, tmp_path):
 def test_window_keys_become_device_calls(xvfb, tmp_path):
     """M (shade mode: gouraud -> perpixel) becomes SetRenderState(D3DRS_SHADEMODE, D3DSHADE_PERPIXEL_EXT):
     the last frame is the headless --shade perpixel frame; Esc ends the loop before --frames."""
-    r = _window(xvfb, tmp_path, {"2": ["KEY_M"], "4": ["KEY_ESCAPE"]}, "--frames", "50", "-o", "shot.png")
+    r = _window(xvfb, tmp_path, {"2": [["key", "KEY_M"]], "4": [["key", "KEY_ESCAPE"]]}, "--frames", "50", "-o", "shot.png")
     assert r.returncode == 0, r.stderr
     assert "shademode = perpixel" in r.stdout and r.stdout.splitlines()[-1] == "4 frames shown"
     expected = _headless(tmp_path, "ref.png", "--shade", "perpixel")

@@ -15,13 +15,6 @@ from app.scene import frame_draws, load_scene, parse_scene
 TERRAIN = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"
 
 
-@pytest.fixture
-def fresh(gl_context):
-    r = Renderer(gl_context)
-    yield r
-    r.release()
-
-
 def small_terrain():
     return load_scene(TERRAIN).with_size(64, 48)
 
@@ -75,14 +68,14 @@ def test_uniform_blocks_are_written_only_when_their_bytes_change(fresh):
     draws = frame_draws(scene)
     r.render(scene, upload="static", draws=draws)
     for entry in r._blocks.values():
-        entry[0] = CountingBuffer(entry[0])
+        entry.buffer = CountingBuffer(entry.buffer)
     for _ in range(3):
         r.render(scene, upload="static", draws=draws)
-    assert sum(e[0].writes for e in r._blocks.values()) == 0
+    assert sum(e.buffer.writes for e in r._blocks.values()) == 0
     brighter = replace(scene, lights=tuple(replace(s, light=replace(s.light, diffuse=(1.0, 1.0, 1.0, 1.0)))
                                            for s in scene.lights))
     img = r.render(brighter, upload="static", draws=draws)
-    writes = {k: e[0].writes for k, e in r._blocks.items()}
+    writes = {k: e.buffer.writes for k, e in r._blocks.items()}
     assert sum(w for k, w in writes.items() if k[0] == "lights") >= 1
     assert sum(w for k, w in writes.items() if k[0] == "draw") == 0      # transforms and material: unchanged
     other = Renderer(r.ctx)
@@ -184,9 +177,9 @@ def test_a_frame_with_per_draw_state_still_replays_its_plan(fresh, monkeypatch):
     plans = []
     real_plan = r.plan_frame
     monkeypatch.setattr(r, "plan_frame", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
-    writes = [CountingBuffer(entry[0]) for entry in r._blocks.values()]
+    writes = [CountingBuffer(entry.buffer) for entry in r._blocks.values()]
     for entry, counting in zip(r._blocks.values(), writes):
-        entry[0] = counting
+        entry.buffer = counting
     for _ in range(3):
         assert np.array_equal(r.render(scene, upload="static", draws=draws), first)
     assert plans == [] and sum(w.writes for w in writes) == 0

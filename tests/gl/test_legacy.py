@@ -1,4 +1,4 @@
-"""The legacy path: GL's fixed-function pipeline as the obvious D3D9 port uses it (app/gl/legacy.py).
+"""The legacy path: GL's fixed-function pipeline as the obvious D3D9 port uses it (app/plan/legacy.py).
 
 What is shown here:
 - every shipped scene renders through glLight & co without a GL error, covering the pixels the GLSL
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import subprocess
 import sys
 
@@ -30,7 +31,7 @@ from app.compare.agreement import COVERAGE_TOLERANCE
 from app.d3d import FVF
 from app.diagnostics import explain
 from app.diagnostics.legacy import losses
-from app.gl import legacy as L
+from app.plan import legacy as L
 from app.gl.contexts import ContextError, create_compat_context, make_current
 from app.resources import ROOT, shipped_scenes
 from app.scene import frame_draws, load_scene, parse_scene
@@ -148,6 +149,23 @@ def test_the_compat_context_is_its_own_and_leaves_the_core_one_alone(compat, leg
     make_current(gl_context)
     assert b"Core Profile" in GL.glGetString(GL.GL_VERSION)      # the default context is still core
     assert np.array_equal(renderer.render(scene), before)       # and draws as before
+
+
+IMPORT_ONLY = """
+import os, sys
+import app.gl.legacy_renderer, app.cli, app.bench.run
+print(os.environ.get("PYOPENGL_PLATFORM"), "OpenGL" in sys.modules)
+"""
+
+
+def test_importing_the_legacy_path_chooses_no_pyopengl_platform():
+    """PYOPENGL_PLATFORM is set where the compatibility context is made, not by an import: a program
+    that imports app and uses PyOpenGL elsewhere keeps its own platform. Catches the import-time
+    setdefault (and an import of OpenGL before any legacy context exists)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    p = subprocess.run([sys.executable, "-c", IMPORT_ONLY], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0 and p.stdout.split() == ["None", "False"], p.stdout + p.stderr
 
 
 # --- every shipped scene ----------------------------------------------------------------------------
@@ -426,6 +444,7 @@ def run_app(*args, **kw):
                           text=True, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_render_path_legacy_writes_the_legacy_frame(legacy, tmp_path):
     from app.files import read_png
     scene_path = ROOT / "assets/scenes/lights/point.toml"
@@ -435,6 +454,7 @@ def test_render_path_legacy_writes_the_legacy_frame(legacy, tmp_path):
     assert np.array_equal(read_png(out), legacy.render(load_scene(scene_path)))
 
 
+@pytest.mark.slow
 def test_check_path_legacy_measures_the_port(legacy):
     import json
     ok = run_app("check", ROOT / "assets/scenes/lights/directional.toml", "--path", "legacy", "--json")
@@ -443,6 +463,7 @@ def test_check_path_legacy_measures_the_port(legacy):
     assert bad.returncode == 1 and json.loads(bad.stdout)["max_diff"] > 20
 
 
+@pytest.mark.slow
 def test_path_legacy_refusals_are_one_line(tmp_path):
     scene = ROOT / "assets/scenes/lights/point.toml"
     out = tmp_path / "p.png"

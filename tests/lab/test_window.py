@@ -2,8 +2,9 @@
 glfw's codes become the key table's names, and what the user asks for prints even with -q.
 
 The window tests start their own Xvfb (the xvfb fixture, tests/conftest.py) and run `python -m app lab`
-as a subprocess; they are skipped, with the reason printed, where Xvfb is not installed. Key presses reach the real window's callback from
-KEY_SCRIPT, which wraps glfw.swap_buffers; no X input tool is needed.
+as a subprocess; they are skipped, with the reason printed, where Xvfb is not installed. Key presses reach
+the real window's callback from tests/tools/glfw_keys.py, which wraps glfw.swap_buffers; no X input tool
+is needed.
 """
 from __future__ import annotations
 
@@ -118,6 +119,32 @@ def test_no_display_exits_3(tmp_path):
     assert r.stderr.startswith("error:") and "Traceback" not in r.stderr
 
 
+LAB_BESIDE_A_DEVICE = r"""
+import sys
+import numpy as np
+import app.device as d3d9
+from app.lab.window import LabOptions, run
+from app.scene import load_scene
+
+with d3d9.Device(32, 24, window=True) as device:
+    device.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0xFF336699, 1.0, 0)
+    first = device.Present()
+    run(load_scene(sys.argv[1]), sys.argv[1], LabOptions(64, 48, frames=2, hidden=True, say=lambda *a: None,
+                                                         news=lambda *a: None))
+    device.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0xFF996633, 1.0, 0)
+    second = device.Present()                     # the device's window still works after the lab's ended
+print(first[0, 0].tolist(), second[0, 0].tolist())
+"""
+
+
+def test_a_lab_window_ending_leaves_a_device_window_working(xvfb):
+    """glfw is process-wide: the lab's window closing must not terminate it under another window of the
+    same process. Catches a second owner of glfw's lifetime (the lab once called glfw.terminate() on
+    every exit, and the device's next Present failed)."""
+    r = subprocess.run([sys.executable, "-c", LAB_BESIDE_A_DEVICE, str(TERRAIN)], env=xvfb, cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split("\n")[-2] == "[51, 102, 153, 255] [153, 102, 51, 255]"
 
 
 # --- glfw's codes into the key table's names -------------------------------------------------------
@@ -151,39 +178,11 @@ def test_every_key_in_the_table_can_be_typed():
 
 # --- the command: what prints, what is written, what is refused ------------------------------------
 
-KEY_SCRIPT = r"""
-import json, os, sys
-import glfw
-from app.cli.parser import main
-
-steps = json.loads(sys.argv[1])      # {"frame": [[op, arg], ...]}, done right after that frame is shown
-real_set_key, real_swap, hooks, shown = glfw.set_key_callback, glfw.swap_buffers, {}, [0]
-
-def set_key_callback(window, callback):
-    hooks["key"] = callback
-    return real_set_key(window, callback)
-
-def swap_buffers(window):
-    real_swap(window)
-    shown[0] += 1
-    for op, arg in steps.get(str(shown[0]), []):
-        if op == "key":             # "KEY_P" or "shift+KEY_M": a press and a release, as glfw sends them
-            mods = glfw.MOD_SHIFT if arg.startswith("shift+") else 0
-            code = getattr(glfw, arg.rpartition("+")[2])
-            for action in (glfw.PRESS, glfw.RELEASE):
-                hooks["key"](window, code, 0, action, mods)
-        elif op == "rename":
-            os.rename(*arg)
-        elif op == "mkdir":
-            os.mkdir(arg)
-
-glfw.set_key_callback, glfw.swap_buffers = set_key_callback, swap_buffers
-sys.exit(main(["lab"] + sys.argv[2:]))
-"""
+KEYS = ROOT / "tests" / "tools" / "glfw_keys.py"      # presses keys after given frames
 
 
 def _lab_with_keys(env, cwd, steps: dict, *args):
-    return subprocess.run([sys.executable, "-c", KEY_SCRIPT, json.dumps(steps), str(TERRAIN), "--width", "160",
+    return subprocess.run([sys.executable, KEYS, json.dumps(steps), "app", "lab", str(TERRAIN), "--width", "160",
                            "--height", "120", *map(str, args)], env=env, cwd=cwd, capture_output=True, text=True,
                           timeout=120)
 
