@@ -1,5 +1,5 @@
 """The scene file's sections ([target], [camera], [[light]], [[draw]], [[block]], ...) parsed into the
-scene model (../shared/spec/scene-format.md), with every rule of the spec's validation list.
+scene model (docs/scene-format.md), with every rule of the spec's validation list.
 
 The parsers check every key against the contract and raise SceneError with one line naming the file,
 the table and the key, so the renderers can trust what they are given and never see a NaN they did not
@@ -130,7 +130,7 @@ def _check_world_views(r: Reader, draws: tuple, blocks: tuple, transform: dict, 
             item_view = view if item.view is None else item.view
             if isinstance(item, Block):
                 _check_block_extent(r, item, t, heightfield)
-                wv = d3d.translation(*first_block.origin) @ item.world @ item_view   # as blocks.block_draw
+                wv = d3d.translation(*first_block.origin) @ item.world @ item_view   # as app.scene.block_draw
                 has_normal = True
             elif item.fvf.rhw:
                 continue                       # pre-transformed: World and View never touch it
