@@ -110,7 +110,7 @@ def check_output(path, inputs=()) -> Path:
         raise PathError(f"{shown(path)}: cannot use as output ({e.strerror})") from None
     if st is not None:
         if stat.S_ISDIR(st.st_mode):
-            raise PathError(f"{shown(path)}: is a folder; give a file name for the PNG")
+            raise PathError(f"{shown(path)}: is a folder; give a file name for the output")
         if not stat.S_ISREG(st.st_mode):
             raise PathError(f"{shown(path)}: is {_kind(st.st_mode)}, not a regular file; refusing to "
                             "replace it with the output")

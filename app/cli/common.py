@@ -105,16 +105,22 @@ def check_image_name(path: Path, option: str = "-o") -> None:
         raise UsageError(str(e)) from None
 
 
-def write_output_image(path: Path, img) -> None:
-    """write_image (PNG or JPEG, as the suffix says), with a failure named after the output (not its
+def write_output(path: Path, write, data) -> None:
+    """write(path, data) (one of files' atomic writers), with a failure named after the output (not its
     temporary file)."""
-    from ..files import PathError, write_image
+    from ..files import PathError
     try:
-        write_image(path, img)
+        write(path, data)
     except PathError as e:
         raise UsageError(str(e)) from None
     except OSError as e:
         raise UsageError(f"{shown(path)}: cannot write output ({e.strerror})") from None
+
+
+def write_output_image(path: Path, img) -> None:
+    """write_image (PNG or JPEG, as the suffix says) through write_output."""
+    from ..files import write_image
+    write_output(path, write_image, img)
 
 
 def check_output_dir(path: Path, for_file: Path = None) -> None:

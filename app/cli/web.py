@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..files import PathError, shown
-from .common import UsageError, add_size_args, check_output_file, scene_inputs, sized, warn
+from ..files import shown
+from .common import UsageError, add_size_args, check_output_file, scene_inputs, sized, warn, write_output
 
 
 def register(sub) -> None:
@@ -29,12 +29,7 @@ def write_page(scene, out: Path, name: str) -> int:
         html = build_page(scene, name)
     except PageError as e:
         raise UsageError(str(e)) from None
-    try:
-        write_text(out, html)
-    except PathError as e:
-        raise UsageError(str(e)) from None
-    except OSError as e:
-        raise UsageError(f"{shown(out)}: cannot write output ({e.strerror})") from None
+    write_output(out, write_text, html)
     return len(html.encode("utf-8"))
 
 

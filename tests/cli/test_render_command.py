@@ -47,7 +47,7 @@ def test_argument_errors_are_one_line_exit_2(cli, args, fragment):
 
 def test_render_refuses_a_folder_as_output_before_rendering(cli, tmp_path):
     rc, _, err = cli("render", TERRAIN, "-o", tmp_path)
-    assert (rc, err) == (2, f"error: {tmp_path}: is a folder; give a file name for the PNG\n")
+    assert (rc, err) == (2, f"error: {tmp_path}: is a folder; give a file name for the output\n")
 
 
 def test_shots_refuses_two_scenes_with_one_output(cli, tmp_path):

@@ -119,7 +119,7 @@ def test_command_line_bad_output_is_one_line_and_exit_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "app.exercises.terrain", "-o", str(tmp_path)], cwd=tmp_path,
                        env=_env(), capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.splitlines() == [f"error: {tmp_path}: is a folder; give a file name for the PNG"]
+    assert r.stderr.splitlines() == [f"error: {tmp_path}: is a folder; give a file name for the output"]
     assert list(tmp_path.iterdir()) == []
 
 
