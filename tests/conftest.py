@@ -9,6 +9,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from app.plan.options import DrawOptions
 
 
 def pytest_addoption(parser):
@@ -131,7 +132,7 @@ class Backend:
             from app.reference import vertex_colors
             c0, c1 = vertex_colors(scene, draw)
         else:
-            c0, c1 = self.renderer.vertex_colors(scene, draw, uber=self.uber)
+            c0, c1 = self.renderer.vertex_colors(scene, draw, DrawOptions(uber=self.uber))
         return np.asarray(c0, np.float64), np.asarray(c1, np.float64)
 
     def render(self, scene):
@@ -139,7 +140,7 @@ class Backend:
         if self.renderer is None:
             from app.reference import render
             return render(scene)[0]
-        return self.renderer.render(scene, uber=self.uber)
+        return self.renderer.render(scene, DrawOptions(uber=self.uber))
 
 
 BACKENDS = ("gl", "gl-uber", "reference")

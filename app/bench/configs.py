@@ -8,6 +8,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..d3d import Light, LightSlot, Material
+from ..plan.options import DrawOptions
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, HeightField, Scene, block_draw, frame_draws, load_scene
 
@@ -177,8 +178,7 @@ class FrameConfig:
     @property
     def how(self) -> dict:
         """The keyword arguments of its renderer's draw_frame and render."""
-        how = {"upload": self.upload, "draws": self.draws}
-        return how if self.path != "glsl" else {**how, "uber": self.uber}
+        return {"options": DrawOptions(self.upload, self.uber), "draws": self.draws}
 
 
 def density_key(shade: str, cells: int) -> Key:

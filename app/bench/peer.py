@@ -105,7 +105,8 @@ class Peer:
             self.fbo = self.ctx.simple_framebuffer(size)
         self.scene = scene
 
-    def draw_frame(self, scene, draws=None, **_) -> None:
+    def draw_frame(self, scene, options=None, *, draws=None) -> None:
+        """`options` is taken and ignored: a naive program has one way to draw."""
         make_current(self.ctx)
         if scene is not self.scene:
             self._setup(scene, frame_draws(scene) if draws is None else draws)
@@ -116,9 +117,9 @@ class Peer:
         self.mvp.write((scene.view @ scene.projection).astype("f4"))
         self.vao.render()
 
-    def render(self, scene, draws=None, **_) -> np.ndarray:
+    def render(self, scene, options=None, *, draws=None) -> np.ndarray:
         """The frame as (H, W, 4) uint8 RGBA, top row first (GL's rows come bottom first: flipped)."""
-        self.draw_frame(scene, draws)
+        self.draw_frame(scene, draws=draws)
         w, h = self.fbo.size
         return np.flipud(np.frombuffer(self.fbo.read(components=4), np.uint8).reshape(h, w, 4)).copy()
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
+from ..plan.options import UPLOADS, DrawOptions
 from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
 from .common import (check_image_name, UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
@@ -24,7 +25,7 @@ def register(sub) -> None:
     add_context_args(r)
     add_path_arg(r)
     add_size_args(r)
-    r.add_argument("--upload", choices=("up", "static"), default="up",
+    r.add_argument("--upload", choices=UPLOADS, default="up",
                    help="per-draw upload like DrawIndexedPrimitiveUP (default) or static buffers")
     r.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
     r.set_defaults(func=cmd_render)
@@ -37,7 +38,7 @@ def register(sub) -> None:
     add_context_args(s)
     add_path_arg(s)
     add_size_args(s)
-    s.add_argument("--upload", choices=("up", "static"), default="up", help="vertex upload path")
+    s.add_argument("--upload", choices=UPLOADS, default="up", help="vertex upload path")
     s.add_argument("--web", action="store_true",
                    help="also write each scene's WebGL2 page (as `web` does) beside its PNG; the gallery links it")
     s.add_argument("-q", "--quiet", action="store_true", help="no diagnostics on stderr")
@@ -54,7 +55,7 @@ def cmd_render(args) -> int:
     draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
     warn(scene, args, draws)
     _, renderer = open_renderer(args)
-    img = renderer.render(scene, upload=args.upload, draws=draws)
+    img = renderer.render(scene, DrawOptions(upload=args.upload), draws=draws)
     write_output_image(target, img)
     print(f"{shown(args.scene)} -> {shown(out)} ({img.shape[1]}x{img.shape[0]})")
     return 0
@@ -107,7 +108,7 @@ def shoot(renderer, scene, path: Path, out_dir: Path, target: Path, name: str, a
     warn(scene, args, draws)
     target.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    img = renderer.render(scene, upload=args.upload, draws=draws)
+    img = renderer.render(scene, DrawOptions(upload=args.upload), draws=draws)
     ms = (time.perf_counter() - t0) * 1e3
     write_png(target, img)
     labels = [renderer.variant_label(scene, d) for d in draws]

@@ -25,6 +25,7 @@ from ..scene import Draw, Scene, frame_draws
 from .contexts import ContextError, make_current
 from ..plan.legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
 from .raster import apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame, release_framebuffer
+from ..plan.options import DrawOptions, drawing
 from .renderer import render_with_coverage
 
 GL = None                  # PyOpenGL's GL module, imported by the first LegacyRenderer (import_gl)
@@ -165,11 +166,12 @@ class LegacyRenderer:
 
     # --- frames -------------------------------------------------------------------------------------
 
-    def draw_frame(self, scene: Scene, upload: str = "up", draws=None) -> None:
+    def draw_frame(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None) -> None:
         """Clear and draw the frame. Vertices are copied on every draw (DrawIndexedPrimitiveUP), the
-        only upload this path has."""
-        if upload != "up":
-            raise ValueError(f"the legacy path uploads per draw only (upload 'up'), got {upload!r}")
+        only upload this path has, and GL's own lighting has no uber shader."""
+        if drawing(options) != DrawOptions():
+            raise ValueError(f"the legacy path uploads per draw and has no uber shader (DrawOptions()), "
+                             f"got {options}")
         self.make_current()
         size = (scene.target.width, scene.target.height)
         fbo = self._framebuffer(size)
@@ -217,9 +219,9 @@ class LegacyRenderer:
         self.make_current()
         return read_frame(self._framebuffer(size), size)
 
-    def render(self, scene: Scene, upload: str = "up", draws=None) -> np.ndarray:
+    def render(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None) -> np.ndarray:
         """One frame as (H, W, 4) uint8 RGBA, top row first."""
-        self.draw_frame(scene, upload=upload, draws=draws)
+        self.draw_frame(scene, options, draws=draws)
         return self.read(scene)
 
     def render_with_coverage(self, scene: Scene) -> tuple:

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
+from ..plan.options import DrawOptions, drawing
 from ..plan.variants import VariantKey, draw_variant, state_lights
 from .blocks import DRAW_BINDING, LIGHTS_BINDING, draw_block, lights_block
 from .contexts import make_current
@@ -36,7 +37,6 @@ PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl
 ATTRIBUTE_FORMATS = {"position": ("3f", "in_position"), "normal": ("3f", "in_normal"),
                      "diffuse": ("4f1", "in_diffuse"), "specular": ("4f1", "in_specular")}
 ATTRIBUTE_SIZES = {"3f": 12, "4f": 16, "4f1": 4}
-UPLOADS = ("up", "static")
 
 
 def fragment_uniforms_gathered(info: dict) -> bool:
@@ -86,19 +86,6 @@ def render_with_coverage(render, scene: Scene) -> tuple:
     img = render(scene)
     ms = (time.perf_counter() - t0) * 1e3
     return img, np.all(first == img, axis=2), ms
-
-
-@dataclasses.dataclass(frozen=True)
-class DrawOptions:
-    """How a frame is drawn, one value through the renderer: `upload` "up" (per-draw upload, as
-    DrawIndexedPrimitiveUP: the vertices copied from user memory at every draw) or "static" (buffers made
-    once per draw), and `uber` (the uber shader for every draw instead of the specialised variants)."""
-    upload: str = "up"
-    uber: bool = False
-
-    def __post_init__(self):
-        if self.upload not in UPLOADS:
-            raise ValueError(f"upload must be one of {UPLOADS}, got {self.upload!r}")
 
 
 @dataclasses.dataclass
@@ -196,9 +183,10 @@ class Renderer:
         """The shader variant that draws `draw`, as explain and the gallery name it."""
         return self.variant_key(scene, draw).label
 
-    def variant_key(self, scene: Scene, draw: Draw, uber: bool = False) -> VariantKey:
+    def variant_key(self, scene: Scene, draw: Draw, options: DrawOptions = DrawOptions()) -> VariantKey:
         state = scene.state_at(draw)
-        return draw_variant(state_lights(state), draw, draw.world @ state.view, state.material, uber)[0]
+        return draw_variant(state_lights(state), draw, draw.world @ state.view, state.material,
+                            drawing(options).uber)[0]
 
     # --- uniform blocks ---------------------------------------------------------------------------
 
@@ -347,20 +335,19 @@ class Renderer:
         clear = (*d3d.d3dcolor_to_rgba([scene.target.clear])[0], scene.target.clear_z)
         return Plan(scene, draws, (options, fbo, size), clear, steps)
 
-    def draw_frame(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None,
+    def draw_frame(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None, fbo=None,
                    clear: bool = True) -> None:
         """Clear and draw every draw of the frame into `fbo` (default: the renderer's offscreen one).
 
         clear=False draws on top of what `fbo` holds, depth included. Each draw uses the View,
         Projection, material and lights in force at it (Scene.state_at)."""
-        options = DrawOptions(upload, uber)
         self.make_current()
-        self._draw_frame(scene, options, draws, fbo, clear)
+        self._draw_frame(scene, drawing(options), draws, fbo, clear)
 
-    def plan(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None, fbo=None) -> Plan:
+    def plan(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None, fbo=None) -> Plan:
         """The plan draw_frame replays for these arguments: the last one while they are the same objects,
         else a new one (plan_frame). Its vertex arrays stay valid until another plan frees their buffers."""
-        return self._plan_for(scene, DrawOptions(upload, uber), draws, fbo)
+        return self._plan_for(scene, drawing(options), draws, fbo)
 
     def _plan_for(self, scene: Scene, options: DrawOptions, draws, fbo) -> Plan:
         size = (scene.target.width, scene.target.height)
@@ -400,29 +387,29 @@ class Renderer:
         self.make_current()
         return read_frame(self._framebuffer(size), size)
 
-    def render(self, scene: Scene, upload: str = "up", uber: bool = False, draws=None) -> np.ndarray:
+    def render(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None) -> np.ndarray:
         """One frame as (H, W, 4) uint8 RGBA, top row first."""
-        self.draw_frame(scene, upload=upload, uber=uber, draws=draws)
+        self.draw_frame(scene, options, draws=draws)
         return self.read(scene)
 
     def render_with_coverage(self, scene: Scene) -> tuple:
         return render_with_coverage(self.render, scene)
 
-    def vertex_colors(self, scene: Scene, draw: Draw, uber: bool = False):
+    def vertex_colors(self, scene: Scene, draw: Draw, options: DrawOptions = DrawOptions()):
         """Lit colour0 and colour1 of each vertex of `draw` (transform feedback), float32 (N, 4) each.
 
         Lighting is read back per vertex, apart from rasterization, as D3D9's vertex pipeline outputs it.
         """
-        _, c0, c1 = self.process_vertices(scene, draw, uber)
+        _, c0, c1 = self.process_vertices(scene, draw, options)
         return c0, c1
 
-    def process_vertices(self, scene: Scene, draw: Draw, uber: bool = False):
+    def process_vertices(self, scene: Scene, draw: Draw, options: DrawOptions = DrawOptions()):
         """D3D9's ProcessVertices for `draw`: (clip position, colour0, colour1), float32 (N, 4) each, read
         back with transform feedback from the same vertex shader the frame uses."""
         self.make_current()
-        return self._process_vertices(scene, draw, uber)
+        return self._process_vertices(scene, draw, drawing(options).uber)
 
-    def _process_vertices(self, scene, draw, uber):
+    def _process_vertices(self, scene, draw, uber: bool):
         size = (scene.target.width, scene.target.height)
         state = scene.state_at(draw)
         world_view = draw.world @ state.view

@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import d3d
 from ..files import count
+from ..plan.options import DrawOptions
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, Scene
 from .camera import (FAST, FLY_SPEED, GROUND_MARGIN, ORBIT_RADIANS_PER_PIXEL, CameraRig, far_plane,
@@ -156,7 +157,7 @@ class LabState:
         return replace(d, render_state=self._state(d.render_state), lights=self._own_lights(d.lights))
 
     def frame_draws(self):
-        """(draws, upload) for this frame; the same Draw objects until the state changes.
+        """(draws, DrawOptions) for this frame; the same Draw objects until the state changes.
 
         The scene's own blocks go up per frame like DrawIndexedPrimitiveUP (as `render` draws them);
         the terrain's blocks are made once and drawn from static buffers.
@@ -165,7 +166,7 @@ class LabState:
             from ..scene import frame_draws
             scene = self.scene()
             if self.terrain is None:
-                self._draws = (frame_draws(scene), "up")
+                self._draws = (frame_draws(scene), DrawOptions())
             else:
                 cache = self._terrain_draws
                 for key in self.terrain.keys():
@@ -173,7 +174,7 @@ class LabState:
                         d = self.terrain.blocks[key]
                         cache[key] = replace(d, render_state=self._state(d.render_state)) if self.overrides else d
                 terrain = [cache[k] for k in self.terrain.keys()]
-                self._draws = (self._with_terrain(scene.items, terrain), "static")
+                self._draws = (self._with_terrain(scene.items, terrain), DrawOptions(upload="static"))
         return self._draws
 
     # --- changes ----------------------------------------------------------------------------------

@@ -56,14 +56,14 @@ class LabView:
 
     def draw(self, state: LabState, width: int, height: int) -> Scene:
         scene = state.scene(width, height)
-        draws, upload = state.frame_draws()
-        ids = frozenset(map(id, draws)) if upload == "static" else frozenset()
+        draws, options = state.frame_draws()
+        ids = frozenset(map(id, draws)) if options.upload == "static" else frozenset()
         if not ids >= self._static_ids:
             self.renderer.release_static()       # blocks or states changed: drop the old buffers
         self._static_ids = ids
         make_current(self.ctx)
         fbo = self._target((width, height))
-        self.renderer.draw_frame(scene, upload=upload, draws=draws, fbo=fbo)
+        self.renderer.draw_frame(scene, options, draws=draws, fbo=fbo)
         return scene
 
     def read(self) -> np.ndarray:

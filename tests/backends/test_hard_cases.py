@@ -16,6 +16,7 @@ import pytest
 
 from app.resources import ROOT
 from app.scene import Block, HeightField, block_draw, frame_draws, load_scene, parse_scene
+from app.plan.options import DrawOptions
 from hard_cases import HARD
 
 HARD_DIR = ROOT / "assets" / "scenes" / "hard"
@@ -118,7 +119,7 @@ def test_terrain_far_vertex_colours_match_the_reference(renderer, loaded, uber):
     from app.reference import vertex_colors
     s = loaded["terrain_far"]
     for draw in frame_draws(s):
-        c0, c1 = renderer.vertex_colors(s, draw, uber=uber)
+        c0, c1 = renderer.vertex_colors(s, draw, DrawOptions(uber=uber))
         r0, r1 = vertex_colors(s, draw)
         assert np.all(np.isfinite(c0)) and np.all(np.isfinite(c1))
         np.testing.assert_allclose(c0, r0, atol=5e-5)

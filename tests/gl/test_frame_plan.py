@@ -11,6 +11,7 @@ import pytest
 from app.gl.renderer import Renderer
 from app.resources import ROOT
 from app.scene import frame_draws, load_scene, parse_scene
+from app.plan.options import DrawOptions
 
 TERRAIN = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"
 
@@ -25,21 +26,21 @@ def test_an_unchanged_frame_is_planned_once_and_makes_no_vertex_arrays(fresh, mo
     r = fresh
     scene = small_terrain()
     draws = frame_draws(scene)
-    first = r.render(scene, upload="static", draws=draws)
+    first = r.render(scene, DrawOptions(upload="static"), draws=draws)
     plans, vaos = [], []
     real_plan, real_vao = r.plan_frame, r.ctx.vertex_array
     monkeypatch.setattr(r, "plan_frame", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
     monkeypatch.setattr(r.ctx, "vertex_array", lambda *a, **k: vaos.append(1) or real_vao(*a, **k))
     for _ in range(5):
-        img = r.render(scene, upload="static", draws=draws)
+        img = r.render(scene, DrawOptions(upload="static"), draws=draws)
     assert plans == [] and vaos == []
     assert np.array_equal(img, first)
     # another scene with the same variants (a new object, other light colours) is planned again, once,
     # and reuses the vertex arrays of the same programs and buffers
     other = replace(scene, lights=tuple(replace(s, light=replace(s.light, diffuse=(0.5, 0.5, 0.5, 1.0)))
                                         for s in scene.lights))
-    r.render(other, upload="static", draws=draws)
-    r.render(other, upload="static", draws=draws)
+    r.render(other, DrawOptions(upload="static"), draws=draws)
+    r.render(other, DrawOptions(upload="static"), draws=draws)
     assert len(plans) == 1 and vaos == []
 
 
@@ -66,22 +67,22 @@ def test_uniform_blocks_are_written_only_when_their_bytes_change(fresh):
     r = fresh
     scene = small_terrain()
     draws = frame_draws(scene)
-    r.render(scene, upload="static", draws=draws)
+    r.render(scene, DrawOptions(upload="static"), draws=draws)
     for entry in r._blocks.values():
         entry.buffer = CountingBuffer(entry.buffer)
     for _ in range(3):
-        r.render(scene, upload="static", draws=draws)
+        r.render(scene, DrawOptions(upload="static"), draws=draws)
     assert sum(e.buffer.writes for e in r._blocks.values()) == 0
     brighter = replace(scene, lights=tuple(replace(s, light=replace(s.light, diffuse=(1.0, 1.0, 1.0, 1.0)))
                                            for s in scene.lights))
-    img = r.render(brighter, upload="static", draws=draws)
+    img = r.render(brighter, DrawOptions(upload="static"), draws=draws)
     writes = {k: e.buffer.writes for k, e in r._blocks.items()}
     assert sum(w for k, w in writes.items() if k[0] == "lights") >= 1
     assert sum(w for k, w in writes.items() if k[0] == "draw") == 0      # transforms and material: unchanged
     other = Renderer(r.ctx)
-    assert np.array_equal(img, other.render(brighter, upload="static", draws=frame_draws(brighter)))
+    assert np.array_equal(img, other.render(brighter, DrawOptions(upload="static"), draws=frame_draws(brighter)))
     other.release()
-    assert not np.array_equal(img, r.render(scene, upload="static", draws=draws))
+    assert not np.array_equal(img, r.render(scene, DrawOptions(upload="static"), draws=draws))
 
 
 def test_scenes_alternating_over_the_same_draws_each_get_their_own_values(fresh):
@@ -92,13 +93,13 @@ def test_scenes_alternating_over_the_same_draws_each_get_their_own_values(fresh)
     draws = frame_draws(scene)
     flat = replace(scene, lights=scene.lights[:1])
     want = {id(s): Renderer(r.ctx) for s in (scene, flat)}
-    refs = {k: w.render(s, upload="static", draws=draws) for (k, w), s in zip(want.items(), (scene, flat))}
+    refs = {k: w.render(s, DrawOptions(upload="static"), draws=draws) for (k, w), s in zip(want.items(), (scene, flat))}
     for w in want.values():
         w.release()
     for _ in range(3):
         for s in (scene, flat):
-            assert np.array_equal(r.render(s, upload="static", draws=draws), refs[id(s)])
-            assert np.array_equal(r.render(s, upload="static", draws=draws, uber=True), refs[id(s)])
+            assert np.array_equal(r.render(s, DrawOptions(upload="static"), draws=draws), refs[id(s)])
+            assert np.array_equal(r.render(s, DrawOptions(upload="static", uber=True), draws=draws), refs[id(s)])
 
 
 def test_per_draw_upload_copies_the_user_memory_on_every_draw(fresh):
@@ -113,15 +114,15 @@ def test_per_draw_upload_copies_the_user_memory_on_every_draw(fresh):
                       "diffuse": [0xFFFF0000] * 3}]}
     scene = parse_scene(data, "up.toml")
     draws = frame_draws(scene)
-    red = r.render(scene, upload="up", draws=draws)
+    red = r.render(scene, DrawOptions(upload="up"), draws=draws)
     draws[0].vertices["diffuse"][:] = 0xFF00FF00
-    green = r.render(scene, upload="up", draws=draws)
+    green = r.render(scene, DrawOptions(upload="up"), draws=draws)
     covered = red[..., 3] == 255
     assert covered.any()
     assert (red[covered][:, :3] == (255, 0, 0)).all() and (green[covered][:, :3] == (0, 255, 0)).all()
-    static = r.render(scene, upload="static", draws=draws)
+    static = r.render(scene, DrawOptions(upload="static"), draws=draws)
     draws[0].vertices["diffuse"][:] = 0xFF0000FF
-    assert np.array_equal(r.render(scene, upload="static", draws=draws), static)
+    assert np.array_equal(r.render(scene, DrawOptions(upload="static"), draws=draws), static)
 
 
 def test_flat_shading_takes_the_first_vertex_after_a_smooth_draw(fresh):
@@ -173,7 +174,7 @@ def test_a_frame_with_per_draw_state_still_replays_its_plan(fresh, monkeypatch):
     r = fresh
     scene = load_scene(MATERIALS).with_size(80, 60)
     draws = frame_draws(scene)
-    first = r.render(scene, upload="static", draws=draws)
+    first = r.render(scene, DrawOptions(upload="static"), draws=draws)
     plans = []
     real_plan = r.plan_frame
     monkeypatch.setattr(r, "plan_frame", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
@@ -181,7 +182,7 @@ def test_a_frame_with_per_draw_state_still_replays_its_plan(fresh, monkeypatch):
     for entry, counting in zip(r._blocks.values(), writes):
         entry.buffer = counting
     for _ in range(3):
-        assert np.array_equal(r.render(scene, upload="static", draws=draws), first)
+        assert np.array_equal(r.render(scene, DrawOptions(upload="static"), draws=draws), first)
     assert plans == [] and sum(w.writes for w in writes) == 0
 
 
@@ -192,7 +193,7 @@ def test_blocks_share_their_uniform_buffers_only_when_their_bytes_are_the_same(f
     defeated by per-draw state that does not differ."""
     r = fresh
     scene = load_scene(MATERIALS).with_size(80, 60)
-    keys = lambda s: [tuple(k for _, k, _ in step.blocks) for step in r.plan(s, upload="static").steps]
+    keys = lambda s: [tuple(k for _, k, _ in step.blocks) for step in r.plan(s, DrawOptions(upload="static")).steps]
     ks = keys(scene)
     assert len({k[1] for k in ks}) == 4
     same = replace(scene, items=tuple(replace(b, material=scene.items[0].material) for b in scene.items))

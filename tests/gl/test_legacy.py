@@ -32,6 +32,7 @@ from app.d3d import FVF
 from app.diagnostics import explain
 from app.diagnostics.legacy import losses
 from app.plan import legacy as L
+from app.plan.options import DrawOptions
 from app.gl.contexts import ContextError, create_compat_context, make_current
 from app.resources import ROOT, shipped_scenes
 from app.scene import frame_draws, load_scene, parse_scene
@@ -156,6 +157,16 @@ import os, sys
 import app.gl.legacy_renderer, app.cli, app.bench.run
 print(os.environ.get("PYOPENGL_PLATFORM"), "OpenGL" in sys.modules)
 """
+
+
+def test_the_legacy_path_refuses_options_it_has_no_way_to_draw(legacy):
+    """GL's fixed function has no uber shader and no static path of its own: asked for one, it says so
+    rather than drawing its one way and letting a bench row claim otherwise."""
+    scene = load_scene(ROOT / "assets/scenes/lights/point.toml").with_size(16, 12)
+    for options in (DrawOptions(uber=True), DrawOptions(upload="static")):
+        with pytest.raises(ValueError, match="the legacy path uploads per draw and has no uber shader"):
+            legacy.render(scene, options)
+    assert legacy.render(scene, DrawOptions()).shape == (12, 16, 4)
 
 
 def test_importing_the_legacy_path_chooses_no_pyopengl_platform():

@@ -18,6 +18,7 @@ import pytest
 from app import d3d
 from app.d3d import FVF, RenderState
 from app.gl.renderer import Renderer
+from app.plan.options import DrawOptions
 from app.resources import ROOT
 from app.plan.variants import (Drops, VariantKey, light_drops, light_sums_bounded, reaches, scene_variants,
                                slot_order, view_box)
@@ -236,7 +237,7 @@ def test_a_lamp_out_of_range_of_a_draw_is_left_out_and_the_frame_is_the_uber_one
     s = quads(shade, sun, lamp(-5.0, 6.2))
     keys = [k for k, _ in scene_variants(s, frame_draws(s))]
     assert keys[0].light_types == ("directional", "point") and keys[1].light_types == ("directional",)
-    special, uber = rend.render(s), rend.render(s, uber=True)
+    special, uber = rend.render(s), rend.render(s, DrawOptions(uber=True))
     assert np.array_equal(special, uber)
     # the lamp does light the left quad: without it, the left half changes
     alone = rend.render(quads(shade, sun))
@@ -249,7 +250,7 @@ def test_a_lamp_that_just_misses_is_left_out_and_adds_nothing(rend):
     s = quads("perpixel", lamp(-5.0, 6.32))
     keys = [k for k, _ in scene_variants(s, frame_draws(s))]
     assert keys[1].light_types == ()
-    assert np.array_equal(rend.render(s), rend.render(s, uber=True))
+    assert np.array_equal(rend.render(s), rend.render(s, DrawOptions(uber=True)))
 
 
 def test_the_same_lights_in_another_order_are_one_program_and_the_same_pixels(gl_context):
@@ -298,7 +299,7 @@ def test_eight_per_pixel_lights_through_flat_varyings_are_the_uber_frame(gl_cont
     src = assemble(key, "frag", varying_vec4s=r._varying_vec4s)
     flat = re.search(r"flat in vec4 v_light\[(\d+)\];", src)
     assert (flat is None) == (r._varying_vec4s == 0)
-    assert np.array_equal(r.render(s), r.render(s, uber=True))
+    assert np.array_equal(r.render(s), r.render(s, DrawOptions(uber=True)))
     r.release()
 
 

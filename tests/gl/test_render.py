@@ -10,6 +10,7 @@ from app.gl.renderer import Renderer
 from app.scene import load_scene, parse_scene
 
 from app.resources import ROOT
+from app.plan.options import DrawOptions
 TERRAIN = ROOT / "assets" / "scenes" / "lab" / "terrain_gouraud.toml"
 
 # One lit triangle: directional light straight on, white material, light (1, 0.5, 0.25):
@@ -96,16 +97,36 @@ def test_2x2_terrain_equals_one_64_block(egl, mode):
 def test_static_buffers_equal_per_draw_upload(egl):
     scene = load_scene(TERRAIN).with_size(320, 240)
     r = Renderer(egl)
-    up = r.render(scene, upload="up")
+    up = r.render(scene, DrawOptions(upload="up"))
     from app.scene import frame_draws
     draws = frame_draws(scene)
-    static = r.render(scene, upload="static", draws=draws)
+    static = r.render(scene, DrawOptions(upload="static"), draws=draws)
     assert np.array_equal(up, static)
     assert len(r._static) == 4                                # one cached buffer pair per block
-    again = r.render(scene, upload="static", draws=draws)     # second frame reuses them
+    again = r.render(scene, DrawOptions(upload="static"), draws=draws)     # second frame reuses them
     assert np.array_equal(up, again) and len(r._static) == 4
     r.release_static()
     assert len(r._static) == 0
+
+
+@pytest.mark.parametrize("make, error", [
+    (lambda: DrawOptions(upload="dynamic"), "upload must be one of"),      # a typo'd path: no silent default
+    (lambda: DrawOptions(uber=1), "uber must be True or False"),             # 1 is not a flag's value here
+])
+def test_draw_options_refuse_what_no_path_draws(make, error):
+    with pytest.raises(ValueError, match=error):
+        make()
+
+
+def test_the_renderer_takes_one_options_value_not_the_old_flags(egl):
+    """A caller of the old render(scene, "static") is told what to pass (bug: the string reached the plan
+    and failed far from the call, or compared unequal to every cached plan and replanned every frame)."""
+    scene = load_scene(TERRAIN).with_size(32, 24)
+    r = Renderer(egl)
+    with pytest.raises(TypeError, match="options must be a DrawOptions"):
+        r.render(scene, "static")
+    with pytest.raises(TypeError):
+        r.render(scene, upload="static")                 # the keyword is gone, not ignored
 
 
 def test_coverage_from_two_clears(egl):

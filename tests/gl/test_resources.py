@@ -17,6 +17,7 @@ from app.scene import frame_draws
 from app.scene import load_scene
 
 from app.resources import ROOT
+from app.plan.options import DrawOptions
 SCENES = ROOT / "assets" / "scenes"
 MB = 1024 * 1024
 NAME_BOUND = 20000          # probe GL names 1..NAME_BOUND (Mesa does not always reuse deleted names)
@@ -142,12 +143,12 @@ def test_static_upload_of_a_block_scene_does_not_grow(own_renderer):
     r = own_renderer
     scene = tiny(SCENES / "lab" / "blocks_flat.toml")
     for _ in range(5):
-        r.render(scene, upload="static")
+        r.render(scene, DrawOptions(upload="static"))
     cached = len(r._static)
     before = rss_bytes()
     try:
         for _ in range(200):
-            r.render(scene, upload="static")
+            r.render(scene, DrawOptions(upload="static"))
         assert len(r._static) == cached, f"static buffers: {cached} -> {len(r._static)}"
         assert rss_bytes() - before < 20 * MB
     finally:
@@ -159,14 +160,14 @@ def test_static_upload_with_kept_draws_reuses_buffers(own_renderer):
     r = own_renderer
     scene = tiny(SCENES / "lab" / "blocks_flat.toml")
     draws = frame_draws(scene)
-    first = r.render(scene, upload="static", draws=draws)
+    first = r.render(scene, DrawOptions(upload="static"), draws=draws)
     cached = len(r._static)
     assert cached == len(draws)
     for _ in range(50):
-        img = r.render(scene, upload="static", draws=draws)
+        img = r.render(scene, DrawOptions(upload="static"), draws=draws)
     assert len(r._static) == cached
     assert np.array_equal(img, first)
-    assert np.array_equal(img, r.render(scene, upload="up"))
+    assert np.array_equal(img, r.render(scene, DrawOptions(upload="up")))
     r.release_static()
     assert r._static == {}
 
@@ -215,10 +216,10 @@ def test_renderer_release_deletes_programs_and_buffers(own_renderer, gl_context)
     r = Renderer(gl_context)
     scenes = frame_mix()
     draws = frame_draws(scenes[0])
-    r.render(scenes[0], upload="static", draws=draws)
+    r.render(scenes[0], DrawOptions(upload="static"), draws=draws)
     for s in scenes[1:]:
         r.render(s)
-        r.render(s, uber=True)
+        r.render(s, DrawOptions(uber=True))
     r.vertex_colors(scenes[2], frame_draws(scenes[2])[0])
     programs = [p.glo for p in r.programs.values()]
     buffers = [b.glo for _, bufs in r._static.values() for b in bufs if b is not None]
@@ -244,6 +245,6 @@ def test_static_buffers_of_draws_no_longer_drawn_are_freed(own_renderer):
     r = own_renderer
     scene = tiny(SCENES / "lab" / "blocks_flat.toml")
     for _ in range(3):
-        r.render(scene, upload="static", draws=frame_draws(scene))
+        r.render(scene, DrawOptions(upload="static"), draws=frame_draws(scene))
         assert len(r._static) == 4                       # this frame's four blocks, no more
     r.release_static()

@@ -18,6 +18,7 @@ from app.plan.variants import VariantKey
 from app.gl.variants import assemble
 
 from app.resources import ROOT
+from app.plan.options import DrawOptions
 SHIPPED = sorted((ROOT / "assets" / "scenes").rglob("*.toml"))
 
 
@@ -38,8 +39,8 @@ def test_there_are_shipped_scenes():
                                                 for p in SHIPPED])
 def test_specialised_and_uber_frames_are_identical(rend, path):
     scene = load_scene(path)
-    special = rend.render(scene, uber=False)
-    uber = rend.render(scene, uber=True)
+    special = rend.render(scene, DrawOptions(uber=False))
+    uber = rend.render(scene, DrawOptions(uber=True))
     assert special.shape == (scene.target.height, scene.target.width, 4)
     diff = np.argwhere(np.any(special != uber, axis=-1))
     assert np.array_equal(special, uber), f"{len(diff)} pixels differ, first at {diff[:5].tolist()}"
@@ -98,9 +99,9 @@ STATE_CASES = {
 @pytest.mark.parametrize("case", list(STATE_CASES))
 def test_specialised_and_uber_identical_across_states(rend, case):
     scene = _synthetic(STATE_CASES[case], LIGHT_SET)
-    a, b = rend.render(scene, uber=False), rend.render(scene, uber=True)
+    a, b = rend.render(scene, DrawOptions(uber=False)), rend.render(scene, DrawOptions(uber=True))
     assert np.array_equal(a, b), f"{np.count_nonzero(np.any(a != b, axis=-1))} pixels differ"
-    ca, cb = rend.vertex_colors(scene, scene.items[0]), rend.vertex_colors(scene, scene.items[0], uber=True)
+    ca, cb = rend.vertex_colors(scene, scene.items[0]), rend.vertex_colors(scene, scene.items[0], DrawOptions(uber=True))
     np.testing.assert_array_equal(ca[0], cb[0])
     np.testing.assert_array_equal(ca[1], cb[1])
 
@@ -108,7 +109,7 @@ def test_specialised_and_uber_identical_across_states(rend, case):
 @pytest.mark.parametrize("fvf", ["xyz", "xyz|normal", "xyz|diffuse", "xyz|normal|specular"])
 def test_specialised_and_uber_identical_across_formats(rend, fvf):
     scene = _synthetic({"specularenable": True}, LIGHT_SET, fvf=fvf)
-    assert np.array_equal(rend.render(scene), rend.render(scene, uber=True))
+    assert np.array_equal(rend.render(scene), rend.render(scene, DrawOptions(uber=True)))
 
 
 # --- the program cache ---------------------------------------------------------------------------------
@@ -170,12 +171,12 @@ def test_cache_compiles_once_per_distinct_key(fresh):
 
 def test_uber_program_is_shared_by_every_light_set(fresh):
     r = fresh
-    r.render(variant(), uber=True)
+    r.render(variant(), DrawOptions(uber=True))
     n = r.compiles
     spot = {"type": "spot", "diffuse": [1, 1, 1, 1], "position": [0, 0, 0], "direction": [0, 0, 1],
             "range": 10.0, "attenuation0": 1.0, "theta": 0.5, "phi": 1.0}
-    r.render(variant(light=[spot, {}, {}]), uber=True)
-    r.render(variant(render_state={"specularenable": True, "localviewer": False}), uber=True)
+    r.render(variant(light=[spot, {}, {}]), DrawOptions(uber=True))
+    r.render(variant(render_state={"specularenable": True, "localviewer": False}), DrawOptions(uber=True))
     assert r.compiles == n
 
 
@@ -396,7 +397,7 @@ def test_a_constant_alpha_passes_rgb_only_and_draws_the_interpolated_frame(rend)
         vs = assemble(key, "vert")
         assert "#define CONSTANT_ALPHA 1" in vs
         special, drawn, _ = render_with_coverage(lambda s: rend.render(s, draws=draws), scene)
-        uber = rend.render(scene, draws=draws, uber=True)
+        uber = rend.render(scene, DrawOptions(uber=True), draws=draws)
         assert np.array_equal(special, uber)
         assert drawn.any() and (special[drawn][:, 3] == byte).all()
 
@@ -413,7 +414,7 @@ def test_a_float_target_stores_the_interpolated_alpha(rend):
         tex, depth = rend.ctx.texture(size, 4, dtype="f4"), rend.ctx.depth_renderbuffer(size)
         fbo = rend.ctx.framebuffer(color_attachments=[tex], depth_attachment=depth)
         try:
-            rend.draw_frame(scene, fbo=fbo, uber=uber)
+            rend.draw_frame(scene, DrawOptions(uber=uber), fbo=fbo)
             frames.append(np.frombuffer(fbo.read(components=4, dtype="f4"), dtype="f4"))
         finally:
             for o in (fbo, tex, depth):

@@ -17,6 +17,7 @@ from app.cli.process import records
 from app.reference.raster import clip_space, pretransformed_clip
 from app.resources import shipped_scenes
 from app.scene import SceneError, frame_draws, parse_scene
+from app.plan.options import DrawOptions
 
 BACKENDS = ("specialised", "uber", "reference")
 I4 = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
@@ -29,7 +30,7 @@ def colours(renderer, scene_dict, backend, draw_index=0):
     draw = frame_draws(scene)[draw_index]
     if backend == "reference":
         return reference.vertex_colors(scene, draw)
-    return renderer.vertex_colors(scene, draw, uber=backend == "uber")
+    return renderer.vertex_colors(scene, draw, DrawOptions(uber=backend == "uber"))
 
 
 def one_vertex(position, normal=(0.0, 0.0, -1.0), **draw):
@@ -55,7 +56,7 @@ def test_a_w_of_10_shrinks_the_quad_to_the_centre(renderer):
     scene = parse_scene(sc, "w10.toml")
     expect = np.zeros((480, 640), bool)
     expect[216:264, 288:352] = True
-    for img in (renderer.render(scene), renderer.render(scene, uber=True), reference.render(scene)[0]):
+    for img in (renderer.render(scene), renderer.render(scene, DrawOptions(uber=True)), reference.render(scene)[0]):
         assert np.array_equal(img[..., 0] == 255, expect)
 
 
@@ -136,7 +137,7 @@ def rhw_scene(positions, diffuse=None, specular=None, **state):
 
 def frames(renderer, sc):
     scene = parse_scene(sc, "rhw.toml")
-    return [renderer.render(scene), renderer.render(scene, uber=True), reference.render(scene)[0]]
+    return [renderer.render(scene), renderer.render(scene, DrawOptions(uber=True)), reference.render(scene)[0]]
 
 
 def test_xyzrhw_positions_are_pixels_with_integer_centres(renderer):
@@ -373,9 +374,9 @@ def test_overflowing_products_never_make_nan(renderer, backend):
     if backend == "reference":
         c0, c1 = reference.vertex_colors(scene, draw)
     else:
-        c0, c1 = renderer.vertex_colors(scene, draw, uber=backend == "uber")
+        c0, c1 = renderer.vertex_colors(scene, draw, DrawOptions(uber=backend == "uber"))
     np.testing.assert_allclose(c0, [[1.0, 0x20 / 255, 1.0, 1.0]] * 9, atol=1e-6)
     np.testing.assert_allclose(c1, [[1.0, 0.0, 1.0, 0.5]] * 9, atol=1e-6)
-    img = renderer.render(scene, uber=backend == "uber") if backend != "reference" else reference.render(scene)[0]
+    img = renderer.render(scene, DrawOptions(uber=backend == "uber")) if backend != "reference" else reference.render(scene)[0]
     lit = img[6:42, 6:42].reshape(-1, 4)       # the quad covers pixel centres 5..43
     assert np.all(lit == [255, 0x20, 255, 255])

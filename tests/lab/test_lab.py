@@ -137,14 +137,14 @@ def test_grid_size_on_blocks_of_different_sizes():
 
 def test_add_block_grows_terrain_2x2():
     s = LabState(load_scene(TERRAIN))
-    assert s.frame_draws()[1] == "up"
+    assert s.frame_draws()[1].upload == "up"
     origins = []
     for n in range(1, 5):
         assert "added" in press(s, "B")
         blocks = blocks_of(s.scene())
         assert len(blocks) == n
-        draws, upload = s.frame_draws()
-        assert upload == "static" and len(draws) == n
+        draws, options = s.frame_draws()
+        assert options.upload == "static" and len(draws) == n
         assert f"terrain {n} block{'s' * (n > 1)}" in s.status()       # "1 block", not "1 blocks"
     origins = [b.origin for b in blocks_of(s.scene())]
     assert sorted(origins) == sorted([(0.0, 0.0, 0.0), (1024.0, 0.0, 0.0), (0.0, 0.0, 1024.0),
@@ -162,7 +162,7 @@ def test_add_block_grows_terrain_2x2():
     press(s, "B")                              # the spiral goes on outward: ring 2
     assert len(blocks_of(s.scene())) == 5
     press(s, "shift+B")
-    assert s.terrain is None and len(blocks_of(s.scene())) == 4 and s.frame_draws()[1] == "up"
+    assert s.terrain is None and len(blocks_of(s.scene())) == 4 and s.frame_draws()[1].upload == "up"
 
 
 def test_terrain_of_four_blocks_draws_like_the_scene(gl_context):

@@ -34,6 +34,11 @@ import moderngl
 from app.gl.contexts import create_context
 from app.gl.renderer import Renderer
 from app.scene import frame_draws
+try:                       # DrawOptions since issue 22; an older checkout takes upload= itself
+    from app.plan.options import DrawOptions
+    HOW = {"options": DrawOptions(upload="static")}
+except ImportError:
+    HOW = {"upload": "static"}
 ctx = create_context("egl", "software")
 scenes = pickle.load(open(sys.argv[2], "rb"))
 r = Renderer(ctx)
@@ -57,7 +62,7 @@ def floor():
 
 def frame(k):
     def f():
-        r.draw_frame(scenes[k], upload="static", draws=draws[k])
+        r.draw_frame(scenes[k], draws=draws[k], **HOW)
         ctx.__enter__()
         ctx.finish()
         r.read(scenes[k])

@@ -156,8 +156,8 @@ def test_blocks_are_the_renderers_bytes(browser, pages, path, keys):
 
 
 def lab_frame(renderer, state: LabState) -> np.ndarray:
-    draws, upload = state.frame_draws()
-    return renderer.render(state.scene(), upload=upload, draws=draws)
+    draws, options = state.frame_draws()
+    return renderer.render(state.scene(), options, draws=draws)
 
 
 def test_keys_change_the_frame_as_the_lab_does(browser, pages, renderer):
