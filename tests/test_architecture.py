@@ -126,3 +126,13 @@ def test_diagnostics_know_no_gl_stage():
     """explain and the caveats print what the planning stage decides (variant keys, reach, the glLight
     mapping), never what the GL stage does: diagnostics imports no app.gl."""
     assert "gl" not in app_imports("diagnostics")
+
+
+def test_the_device_checks_its_calls_by_the_rules_not_through_the_loader():
+    """Issue 22: the device used to turn a D3DLIGHT9 into a TOML-shaped dict for the loader's parsers and
+    rewrite the loader's key strings into its own names. Both front ends now ask app.d3d.rules with typed
+    values; the device imports neither the TOML reader nor the section parsers."""
+    loader = {"app.scene.reader", "app.scene.sections"}
+    for p in (APP / "device").rglob("*.py"):
+        used = {t for t, _, _ in imports(p)} | {f"{t}.{n}" for t, names, _ in imports(p) for n in names}
+        assert not loader & used, f"{p.relative_to(ROOT)} imports {sorted(loader & used)}"

@@ -11,7 +11,7 @@ import numpy as np
 
 __all__ = ["MAX_ACTIVE_LIGHTS", "MAX_INDEX16_VERTICES", "FLT_MAX", "FLT_EPSILON", "MAX_RANGE",
            "D3DLIGHTTYPES", "SHADEMODES", "SPECULAR_MODELS", "MATERIALSOURCES", "CULLMODES", "FILLMODES",
-           "CMPFUNCS", "PRIMITIVES", "FVF_PARTS", "FVF", "Light", "DEFAULT_LIGHT", "LightSlot", "Material",
+           "CMPFUNCS", "PRIMITIVES", "FVF_PARTS", "FVF", "Light", "d3d9_name", "DEFAULT_LIGHT", "LightSlot", "Material",
            "RenderState", "RENDER_STATE_CHOICES", "RENDER_STATE_BOOLS", "RENDER_STATE_COLORS",
            "material_source"]
 
@@ -81,6 +81,12 @@ class Light:
     attenuation2: float = 0.0
     theta: float = 0.0
     phi: float = 0.0
+
+
+def d3d9_name(field: str) -> str:
+    """A Light or Material field's name in D3D9's struct: the same word, capitalised
+    (Light.attenuation0 is D3DLIGHT9.Attenuation0). The scene file's keys are the model's names."""
+    return field[:1].upper() + field[1:]
 
 
 # LightEnable(i, TRUE) on an index that was never SetLight creates this light.

@@ -1,7 +1,7 @@
 """Device: IDirect3DDevice9's fixed-function calls as a thin recorder over the scene model.
 
-Set* calls change the device state (checked by the scene loader's own rules, so a refused call leaves
-the state as it was); each Draw*UP call copies its vertices and indices at the call, together with the
+Set* calls change the device state (checked by d3d.rules, the rules the scene loader applies too, so a
+refused call leaves the state as it was and a frame the device accepts is a file the loader accepts); each Draw*UP call copies its vertices and indices at the call, together with the
 states, transforms, lights and material in force, as one scene-model Draw; Present() turns the frame
 into one Scene (the state most draws share is the frame's, a draw carries its own where it differs) and
 renders it with the same Renderer as `render` (screen.py: the context, back buffer and window). scene()
@@ -18,22 +18,17 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
-from ..d3d import DEFAULT_LIGHT, FVF, LightSlot, Material, RenderState
+from ..d3d import DEFAULT_LIGHT, FVF, Light, LightSlot, Material, RenderState, rules
 from ..diagnostics import diagnose
 from ..files import count as count_of
-from ..scene import Draw, DrawState, Scene, SceneError, Target
-from ..scene.reader import Reader
-from ..scene.sections import (check_rhw, check_world_view, parse_light, parse_material, parse_render_state,
-                              parse_target)
+from ..scene import Draw, DrawState, Scene, Target
 from . import scenefile
 from .screen import Screen
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
-from .structs import D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, fvf_format, fvf_name
+from .structs import (D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, as_float, from_model, fvf_format, fvf_name,
+                      model_fields)
 
-# D3DLIGHT9 / D3DMATERIAL9 field -> the scene file's key; the loader's messages name the key.
-LIGHT_KEYS = {f.name: f.name.lower() for f in fields(D3DLIGHT9)}
-MATERIAL_KEYS = {f.name: f.name.lower() for f in fields(D3DMATERIAL9)}
 MAX_DWORD = 0xFFFFFFFF
 
 
@@ -97,15 +92,17 @@ def _frozen(m: np.ndarray) -> np.ndarray:
     return m
 
 
-def _plain(v):
-    """A value as TOML would give it to the loader: NumPy scalars and arrays, tuples -> Python values."""
-    if isinstance(v, np.ndarray):
-        return _plain(v.tolist())
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    return v
+def _refuse(call: str, problem: Optional[rules.Problem], name) -> None:
+    """A rule's Problem as D3DError(call, the argument, the message); name(field) is the argument's
+    name for the model's field ("phi" -> "light.Phi"), with the entry appended."""
+    if problem is not None:
+        raise D3DError(call, problem.at(name(problem.field)), problem.message)
+
+
+def _float(call: str, argument: str, value) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise D3DError(call, argument, f"must be a number, got {type(value).__name__}")
+    return as_float(value)
 
 
 def _uint(call: str, argument: str, value, lo: int = 0, hi: int = MAX_DWORD) -> int:
@@ -143,10 +140,11 @@ class Device:
 
     def __init__(self, width: int = 640, height: int = 480, *, window: bool = False, backend: str = "auto",
                  device: str = "auto", title: Optional[str] = None):
-        self._reader = Reader(Path("<device>"))
-        size = self._checked("Device", lambda r: parse_target(r, {"width": _plain(width),
-                                                                  "height": _plain(height)}), lambda key: key)
-        self.width, self.height, self.title = size.width, size.height, title
+        for argument, v in (("width", width), ("height", height)):
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+                raise D3DError("Device", argument, f"must be an integer, got {type(v).__name__}")
+        _refuse("Device", rules.size_problem(int(width), int(height)), str)
+        self.width, self.height, self.title = int(width), int(height), title
         self._state = RenderState()
         self._transforms = {n: _frozen(np.identity(4)) for n in TRANSFORMS}
         self._lights: dict = {}                     # index -> LightSlot
@@ -168,25 +166,6 @@ class Device:
         """The glfw window (None without one), for key and mouse callbacks."""
         return self._screen.window
 
-    # --- checking by the scene loader's rules ---------------------------------------------------------
-
-    def _checked(self, call: str, parse, argument):
-        """parse(reader) with a SceneError as D3DError(call, argument(key), message)."""
-        try:
-            return parse(self._reader)
-        except SceneError as e:
-            raise D3DError(call, argument(e.key or ""), e.message) from None
-
-    @staticmethod
-    def _field(prefix: str, keys: dict):
-        """The loader's key ("phi", "diffuse[2]") as the struct's field ("light.Phi", "light.Diffuse[2]")."""
-        by_key = {v: k for k, v in keys.items()}
-
-        def name(key: str) -> str:
-            base, bracket, rest = key.partition("[")
-            return f"{prefix}.{by_key.get(base, base)}{bracket}{rest}"
-        return name
-
     # --- render states ----------------------------------------------------------------------------------
 
     def SetRenderState(self, state, value) -> None:
@@ -199,15 +178,15 @@ class Device:
             value = int(value)
         else:
             raise D3DError(call, info.name, f"must be an integer DWORD, got {type(value).__name__}")
-        if info.values is None:
-            model = value                            # a D3DCOLOR: the loader checks its range
+        if info.values is None:                      # a D3DCOLOR
+            if (msg := rules.d3dcolor_problem(value)) is not None:
+                raise D3DError(call, info.name, msg)
+            model = value
         elif value in info.values:
             model = info.values[value][1]
         else:
             raise D3DError(call, info.name, f"must be {allowed(info.values)}, got {value}")
-        self._state = self._checked(call, lambda r: parse_render_state(r, {info.field: model}, self._state,
-                                                                       "render_state"),
-                                    lambda key: info.name)
+        self._state = self._state.updated(**{info.field: model})
 
     def GetRenderState(self, state) -> int:
         info = RENDER_STATES.get(state) if isinstance(state, (int, np.integer)) else None
@@ -223,10 +202,17 @@ class Device:
         return TRANSFORMS[state][0]
 
     def SetTransform(self, state, matrix) -> None:
-        name = self._transform_name("SetTransform", state)
-        m = self._checked("SetTransform", lambda r: r.matrix({name: _plain(matrix)}, name, "transform"),
-                          lambda key: "matrix" + key[len(name):])
-        self._transforms[int(state)] = _frozen(m)
+        call = "SetTransform"
+        name = self._transform_name(call, state)
+        try:
+            m = np.asarray(matrix)
+        except (ValueError, TypeError):              # a ragged sequence
+            m = None
+        if m is None or m.shape != (4, 4) or m.dtype.kind not in "iuf":
+            raise D3DError(call, "matrix", rules.MATRIX_SHAPE)
+        m = m.astype(np.float64)
+        _refuse(call, rules.matrix_problem(m, name), lambda field: "matrix")
+        self._transforms[int(state)] = _frozen(d3d.f32(m))       # a D3DMATRIX is 16 float32s
         if state != D3DTS_WORLD:
             self._frame_state = None
 
@@ -247,18 +233,17 @@ class Device:
         kind = light.Type
         if isinstance(kind, bool) or not isinstance(kind, (int, np.integer)) or kind not in LIGHT_TYPES:
             raise D3DError(call, "light.Type", f"must be {allowed(LIGHT_TYPES)}, got {kind!r}")
-        table = {LIGHT_KEYS[f]: _plain(getattr(light, f)) for f in LIGHT_KEYS if f != "Type"}
-        table["type"] = LIGHT_TYPES[kind][1]
-        parsed = self._checked(call, lambda r: parse_light(r, table, "light"), self._field("light", LIGHT_KEYS))
+        given = Light(type=LIGHT_TYPES[kind][1], **model_fields(light, Light, call, "light"))
+        _refuse(call, rules.light_problem(given), lambda field: f"light.{d3d.d3d9_name(field)}")
         old = self._lights.get(index)
-        self._lights[index] = LightSlot(index=index, enabled=old.enabled if old else False, light=parsed)
+        self._lights[index] = LightSlot(index=index, enabled=old.enabled if old else False,
+                                        light=rules.held(given))
         self._frame_state = None
 
     def GetLight(self, index) -> D3DLIGHT9:
         slot = self._slot("GetLight", index)
-        L = slot.light
-        kind = next(v for v, (_, name) in LIGHT_TYPES.items() if name == L.type)
-        return D3DLIGHT9(Type=kind, **{f: getattr(L, key) for f, key in LIGHT_KEYS.items() if f != "Type"})
+        kind = next(v for v, (_, name) in LIGHT_TYPES.items() if name == slot.light.type)
+        return from_model(slot.light, D3DLIGHT9, Type=kind)
 
     def _slot(self, call: str, index) -> LightSlot:
         index = self._index(call, index)
@@ -285,14 +270,13 @@ class Device:
         call = "SetMaterial"
         if not isinstance(material, D3DMATERIAL9):
             raise D3DError(call, "material", f"must be a D3DMATERIAL9, got {type(material).__name__}")
-        table = {key: _plain(getattr(material, f)) for f, key in MATERIAL_KEYS.items()}
-        self._material = self._checked(call, lambda r: parse_material(r, table),
-                                       self._field("material", MATERIAL_KEYS))
+        given = Material(**model_fields(material, Material, call, "material"))
+        _refuse(call, rules.material_problem(given), lambda field: f"material.{d3d.d3d9_name(field)}")
+        self._material = rules.held(given)
         self._frame_state = None
 
     def GetMaterial(self) -> D3DMATERIAL9:
-        m = self._material
-        return D3DMATERIAL9(**{f: getattr(m, key) for f, key in MATERIAL_KEYS.items()})
+        return from_model(self._material, D3DMATERIAL9)
 
     # --- vertex format -----------------------------------------------------------------------------------
 
@@ -319,15 +303,16 @@ class Device:
         if self._draws and flags != both:
             raise D3DError(call, "flags", "after draws in the same frame only D3DCLEAR_TARGET|D3DCLEAR_ZBUFFER "
                                           "is recorded (it replaces them); this device clears once per frame")
-        table = {}
+        clear, clear_z = self._clear
         if flags & D3DCLEAR_TARGET:
-            table["clear"] = _plain(color)
+            if (msg := rules.d3dcolor_problem(color)) is not None:
+                raise D3DError(call, "color", msg)
+            clear = int(color)
         if flags & D3DCLEAR_ZBUFFER:
-            table["clear_z"] = _plain(z)
-        target = self._checked(call, lambda r: parse_target(r, table),
-                               lambda key: {"clear": "color", "clear_z": "z"}.get(key, key))
-        self._clear = (target.clear if "clear" in table else self._clear[0],
-                       target.clear_z if "clear_z" in table else self._clear[1])
+            clear_z = _float(call, "z", z)
+            if (msg := rules.number_problem(clear_z, rules.CLEAR_Z)) is not None:
+                raise D3DError(call, "z", msg)
+        self._clear = (clear, clear_z)
         self._draws = []                       # a whole-target clear leaves nothing of earlier draws
 
     def BeginScene(self) -> None:
@@ -377,11 +362,11 @@ class Device:
         verts = np.frombuffer(raw, dtype=fvf.dtype, count=count, offset=first * stride).copy()
         for part in ("position", "normal"):
             if part in verts.dtype.names:
-                self._checked(call, lambda r: r.finite_rows(verts[part], "vertex_data", part, first),
-                              lambda key: 'vertex_data["{}"][{}'.format(*key.split("[", 1)))
+                _refuse(call, rules.rows_problem(verts[part].astype(np.float64), part, first),
+                        lambda field: f'vertex_data["{field}"]')
         if fvf.rhw:       # rhw = 1/w must be > 0, as the loader says (positions[i][3])
-            self._checked(call, lambda r: check_rhw(r, verts["position"][:, 3].astype(np.float64), "draw"),
-                          lambda key: f'vertex_data["position"][{int(key.split("[")[1].rstrip("]")) + first}][3]')
+            _refuse(call, rules.rhw_problem(verts["position"][:, 3].astype(np.float64), first),
+                    lambda field: 'vertex_data["position"]')
         return verts
 
     def _indices(self, call: str, data, primitive: str, primitive_count: int) -> np.ndarray:
@@ -445,9 +430,8 @@ class Device:
         state = self._current_frame_state()
         world = self._transforms[D3DTS_WORLD]
         if not fvf.rhw:       # pre-transformed vertices meet neither World nor View nor a light
-            self._checked(call, lambda r: check_world_view(r, world @ state.view, fvf.normal, "transform",
-                                                           "world"),
-                          lambda key: "D3DTS_WORLD·D3DTS_VIEW")
+            if (msg := rules.world_view_problem(world @ state.view, fvf.normal)) is not None:
+                raise D3DError(call, "D3DTS_WORLD·D3DTS_VIEW", msg)
         draw = Draw(primitive=primitive, fvf=fvf, vertices=vertices, indices=indices, world=world,
                     render_state=self._state, where=f"draw[{len(self._draws)}]", view=state.view,
                     projection=state.projection, material=state.material, lights=state.lights)

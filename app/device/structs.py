@@ -1,24 +1,23 @@
 """The C structs of the device API (D3DLIGHT9, D3DMATERIAL9, FVF vertices) and D3DError.
 
 The structs are plain mutable records, zero by default like a ZeroMemory'd C struct; they are checked
-when they are handed to the device (SetLight, SetMaterial), by the scene loader's own rules. They take
-only their D3D9 field names (strict_struct): `light.range = 5` would otherwise add an attribute that no
-one reads and leave Range at zero, a black frame without a word.
+when they are handed to the device (SetLight, SetMaterial), by the rules the scene loader applies too
+(app/d3d/rules.py). Their shape is the scene model's Light and Material (c_struct), so the two cannot
+drift apart. They take only their D3D9 field names (strict): `light.range = 5` would otherwise add an
+attribute that no one reads and leave Range at zero, a black frame without a word.
 """
 from __future__ import annotations
 
 import difflib
 import functools
-from dataclasses import dataclass, fields
+from dataclasses import fields, make_dataclass
 
 import numpy as np
 
-from ..d3d import FVF
+from ..d3d import FVF, Light, Material, d3d9_name
+from ..d3d.rules import as_float, short, vector_length
 from .constants import (D3DERR_INVALIDCALL, D3DFVF_DIFFUSE, D3DFVF_NORMAL, D3DFVF_SPECULAR, D3DFVF_XYZ,
                         D3DFVF_XYZRHW)
-
-ZERO4 = (0.0, 0.0, 0.0, 0.0)
-ZERO3 = (0.0, 0.0, 0.0)
 
 
 class D3DError(Exception):
@@ -46,10 +45,9 @@ def _field_meant(cls, name: str) -> str:
     return f"{cls.__name__} has no field {name!r}; {hint}its fields are {', '.join(names)}"
 
 
-def strict_struct(cls):
-    """A dataclass that refuses any name but its fields: as a constructor keyword, an attribute to set or
-    an attribute to read, with an error that names the field meant."""
-    cls = dataclass(cls)
+def strict(cls):
+    """The dataclass `cls`, refusing any name but its fields: as a constructor keyword, an attribute to
+    set or an attribute to read, with an error that names the field meant."""
     names = frozenset(f.name for f in fields(cls))
     init = cls.__init__
 
@@ -74,33 +72,56 @@ def strict_struct(cls):
     return cls
 
 
-@strict_struct
-class D3DLIGHT9:
-    """typedef struct _D3DLIGHT9: colours are D3DCOLORVALUE (r, g, b, a), angles full cone angles in
-    radians. Type 0 (a zeroed struct) is no light type: SetLight refuses it, as D3D9 does."""
-    Type: int = 0
-    Diffuse: tuple = ZERO4
-    Specular: tuple = ZERO4
-    Ambient: tuple = ZERO4
-    Position: tuple = ZERO3
-    Direction: tuple = ZERO3
-    Range: float = 0.0
-    Falloff: float = 0.0
-    Attenuation0: float = 0.0
-    Attenuation1: float = 0.0
-    Attenuation2: float = 0.0
-    Theta: float = 0.0
-    Phi: float = 0.0
+def c_struct(model, name: str, doc: str, **c_fields):
+    """The C struct of a scene-model type: the model's fields in the model's order under D3D9's names
+    (d3d.d3d9_name: Light.attenuation0 is D3DLIGHT9.Attenuation0), zero by default like a ZeroMemory'd
+    struct, mutable, strict. The model is the one definition of the shape; `c_fields` gives a field whose
+    C type differs ({"Type": ("int", 0)}: a D3DLIGHTTYPE, where the model holds the light type's name)."""
+    spec = [(d3d9_name(f.name), *c_fields.get(d3d9_name(f.name), (f.type, f.default))) for f in fields(model)]
+    return strict(make_dataclass(name, spec, namespace={"__doc__": doc, "__module__": __name__}))
 
 
-@strict_struct
-class D3DMATERIAL9:
-    """typedef struct _D3DMATERIAL9; the device's default material is this, all zeros."""
-    Diffuse: tuple = ZERO4
-    Ambient: tuple = ZERO4
-    Specular: tuple = ZERO4
-    Emissive: tuple = ZERO4
-    Power: float = 0.0
+D3DLIGHT9 = c_struct(Light, "D3DLIGHT9", """typedef struct _D3DLIGHT9 { Type, Diffuse, Specular, Ambient,
+    Position, Direction, Range, Falloff, Attenuation0, Attenuation1, Attenuation2, Theta, Phi }: colours
+    are D3DCOLORVALUE (r, g, b, a), angles full cone angles in radians. Type 0 (a zeroed struct) is no
+    light type: SetLight refuses it, as D3D9 does.""", Type=("int", 0))
+
+D3DMATERIAL9 = c_struct(Material, "D3DMATERIAL9", """typedef struct _D3DMATERIAL9 { Diffuse, Ambient,
+    Specular, Emissive, Power }; the device's default material is this, all zeros.""")
+
+
+def from_model(value, struct, **c_values):
+    """The struct holding a model Light or Material (GetLight, GetMaterial); `c_values` for the fields
+    whose C value differs (Type=D3DLIGHT_SPOT)."""
+    return struct(**{d3d9_name(f.name): getattr(value, f.name) for f in fields(value)
+                     if d3d9_name(f.name) not in c_values}, **c_values)
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def model_fields(struct, model, call: str, argument: str, skip=("type",)) -> dict:
+    """The struct's fields as the model's typed values, not yet checked against D3D9's rules (d3d.rules
+    does that for both front ends): a colour as 4 floats, a number as a float. What is no number, or no
+    sequence of as many numbers as the field holds, is refused here, naming the field (light.Diffuse)."""
+    out = {}
+    for f in fields(model):
+        if f.name in skip:
+            continue
+        field, v, n = f"{argument}.{d3d9_name(f.name)}", getattr(struct, d3d9_name(f.name)), vector_length(model, f.name)
+        if not n:
+            if not _number(v):
+                raise D3DError(call, field, f"must be a number, got {type(v).__name__}")
+            out[f.name] = as_float(v)
+            continue
+        if not isinstance(v, (tuple, list, np.ndarray)) or len(v) != n or np.ndim(v) != 1:
+            raise D3DError(call, field, f"must be an array of {n} numbers, got {short(v)}")
+        for i, x in enumerate(v):
+            if not _number(x):
+                raise D3DError(call, f"{field}[{i}]", f"must be a number, got {type(x).__name__}")
+        out[f.name] = tuple(as_float(x) for x in v)
+    return out
 
 
 # The bits this device models: a position (D3DFVF_XYZ, or D3DFVF_XYZRHW for pre-transformed vertices)

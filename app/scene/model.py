@@ -14,21 +14,7 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
-from ..d3d import FVF, Material, RenderState
-
-
-def f32(v):
-    """A value as D3D9 holds it: rounded to float32 (returned as float64, or a tuple of them).
-
-    Every D3DLIGHT9 and D3DMATERIAL9 field, every matrix and vertex value is a 32-bit float in D3D9; the
-    front ends round what they are given here, so everything derived on the CPU (cone cosines,
-    view-space lights, folded constants, bounds) starts from the value the GPU gets."""
-    if isinstance(v, np.ndarray):
-        with np.errstate(over="ignore"):
-            return v.astype(np.float32).astype(np.float64)
-    if isinstance(v, (tuple, list)):
-        return tuple(float(np.float32(x)) for x in v)
-    return float(np.float32(v))
+from ..d3d import FVF, Material, RenderState, f32  # noqa: F401  (f32: the scene package's too)
 
 
 @dataclass(frozen=True)

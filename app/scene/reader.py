@@ -5,7 +5,6 @@ the section parsers (sections.py) are written against it and never see raw TOML 
 """
 from __future__ import annotations
 
-import math
 import re
 import sys
 import tomllib
@@ -15,6 +14,7 @@ from typing import Optional
 import numpy as np
 
 from .. import d3d
+from ..d3d import rules
 from ..files import PathError, read_bytes, shown
 
 
@@ -121,9 +121,13 @@ class Reader:
             raise self.err(table, key, f"must be an array of tables ([[{key}]]), got {tname(v)}")
         return v
 
-    def number(self, t, key, table, default=None, *, lo=None, hi=None, lo_open=False, required=False,
-               unit: str = ""):
-        """A finite float32 number in [lo, hi]; `unit` ("radians") is said with the bounds it breaks."""
+    def check(self, table, problem: Optional[rules.Problem], key: Optional[str] = None) -> None:
+        """A rule's Problem as this file's SceneError: the field is the key (or `key`), with its entry."""
+        if problem is not None:
+            raise self.err(table, problem.at(key or problem.field), problem.message)
+
+    def raw_number(self, t, key, table, default=None, *, required=False):
+        """A number as a float, only its type checked (d3d.rules checks the value)."""
         if key not in t:
             if required:
                 raise self.err(table, key, "required")
@@ -131,16 +135,13 @@ class Reader:
         v = t[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.err(table, key, f"must be a number, got {tname(v)}")
-        v = as_float(v)
-        if not math.isfinite(v):
-            raise self.err(table, key, f"must be a finite number, got {v}")
-        if abs(v) > d3d.FLT_MAX:
-            raise self.err(table, key, f"must fit a 32-bit float (|x| <= {d3d.FLT_MAX:.6g}), got {v:g}")
-        u = f" {unit}" if unit else ""
-        if lo is not None and (v <= lo if lo_open else v < lo):
-            raise self.err(table, key, f"must be {'>' if lo_open else '>='} {lo:g}{u}, got {v:g}{u}")
-        if hi is not None and v > hi:
-            raise self.err(table, key, f"must be <= {hi:g}{u}, got {v:g}{u}{degrees_hint(v, unit)}")
+        return rules.as_float(v)
+
+    def number(self, t, key, table, default=None, bounds: rules.Bounds = rules.ANY, *, required=False):
+        """A finite float32 number within `bounds` (whose unit, "radians", is said with them)."""
+        v = self.raw_number(t, key, table, default, required=required)
+        if key in t and (msg := rules.number_problem(v, bounds)) is not None:
+            raise self.err(table, key, msg)
         return v
 
     def integer(self, t, key, table, default=None, *, lo=None, hi=None):
@@ -149,10 +150,8 @@ class Reader:
         v = t[key]
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.err(table, key, f"must be an integer, got {tname(v)}")
-        if (lo is not None and v < lo) or (hi is not None and v > hi):
-            allowed = f"in {lo}..{hi}" if lo is not None and hi is not None else (
-                f">= {lo}" if lo is not None else f"<= {hi}")
-            raise self.err(table, key, f"must be an integer {allowed}, got {v}")
+        if (msg := rules.integer_problem(v, lo, hi)) is not None:
+            raise self.err(table, key, msg)
         return v
 
     def boolean(self, t, key, table, default):
@@ -178,36 +177,43 @@ class Reader:
                 raise self.err(table, key, "required")
             return default
         v = t[key]
-        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 0xFFFFFFFF:
-            raise self.err(table, key, f"must be a D3DCOLOR integer 0x00000000..0xFFFFFFFF, got {v!r}")
+        if (msg := rules.d3dcolor_problem(v)) is not None:
+            raise self.err(table, key, msg)
         return v
 
-    def vector(self, t, key, table, n, default=None, required=False) -> Optional[tuple]:
+    def raw_vector(self, t, key, table, n, default=None, required=False) -> Optional[tuple]:
+        """An array of n numbers as floats, only their types checked (d3d.rules checks the values)."""
         if key not in t:
             if required:
                 raise self.err(table, key, "required")
             return default
         v = t[key]
         if not isinstance(v, list) or len(v) != n:
-            raise self.err(table, key, f"must be an array of {n} numbers, got {short(v)}")
-        out = []
+            raise self.err(table, key, f"must be an array of {n} numbers, got {rules.short(v)}")
         for i, x in enumerate(v):
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 raise self.err(table, f"{key}[{i}]", f"must be a number, got {tname(x)}")
-            x = as_float(x)
-            if not math.isfinite(x) or abs(x) > d3d.FLT_MAX:
-                raise self.err(table, f"{key}[{i}]", f"must be a finite 32-bit float, got {x:g}")
-            out.append(x)
-        return tuple(out)
+        return tuple(rules.as_float(x) for x in v)
+
+    def vector(self, t, key, table, n, default=None, required=False) -> Optional[tuple]:
+        """An array of n finite 32-bit floats."""
+        v = self.raw_vector(t, key, table, n, default, required)
+        if key in t:
+            for i, x in enumerate(v):
+                if (msg := rules.component_problem(x)) is not None:
+                    raise self.err(table, f"{key}[{i}]", msg)
+        return v
 
     def matrix(self, t, key, table) -> np.ndarray:
+        """A D3DMATRIX: 16 float32s (rounded as D3D9 holds them), rows as written."""
         if key not in t:
             return np.identity(4)
         v = t[key]
         if not (isinstance(v, list) and len(v) == 4 and all(isinstance(r, list) and len(r) == 4 for r in v)):
-            raise self.err(table, key, "must be 4 rows of 4 numbers (D3DMATRIX order, translation in row 4)")
-        rows = [self.vector({f"{key}[{i}]": row}, f"{key}[{i}]", table, 4) for i, row in enumerate(v)]
-        return np.array(rows, dtype=np.float32).astype(np.float64)   # a D3DMATRIX is 16 float32s
+            raise self.err(table, key, rules.MATRIX_SHAPE)
+        m = np.array([self.raw_vector({f"{key}[{i}]": row}, f"{key}[{i}]", table, 4) for i, row in enumerate(v)])
+        self.check(table, rules.matrix_problem(m, key))
+        return d3d.f32(m)
 
     def array(self, t, key, table, n_per, required=False):
         """An array of n_per-vectors as float64 (N, n_per)."""
@@ -226,24 +232,16 @@ class Reader:
             # NumPy would convert them).
             for i, row in enumerate(v):
                 if not isinstance(row, list) or len(row) != n_per:
-                    raise self.err(table, f"{key}[{i}]", f"must be an array of {n_per} numbers, got {short(row)}")
+                    raise self.err(table, f"{key}[{i}]", f"must be an array of {n_per} numbers, got {rules.short(row)}")
                 for j, x in enumerate(row):
                     if isinstance(x, bool) or not isinstance(x, number):
                         raise self.err(table, f"{key}[{i}][{j}]", f"must be a number, got {tname(x)}")
         try:
             a = np.array(v, dtype=np.float64)
         except OverflowError:   # a Python int beyond float64 (not from TOML, whose integers are 64-bit)
-            a = np.array([[as_float(x) for x in row] for row in v])
-        self.finite_rows(a, table, key)
+            a = np.array([[rules.as_float(x) for x in row] for row in v])
+        self.check(table, rules.rows_problem(a, key))
         return a
-
-    def finite_rows(self, a: np.ndarray, table, key, start: int = 0) -> None:
-        """Every entry of the (N, k) array `a` a finite 32-bit float; the first one that is not is named
-        as key[row][column], rows counted from `start` (the device API checks its vertex streams here)."""
-        bad = ~np.isfinite(a) | (np.abs(a) > d3d.FLT_MAX)
-        if bad.any():
-            i, j = np.argwhere(bad)[0]
-            raise self.err(table, f"{key}[{start + i}][{j}]", f"must be a finite 32-bit float, got {a[i, j]:g}")
 
     def int_array(self, t, key, table, lo, hi, what):
         v = t[key]
@@ -259,27 +257,3 @@ def tname(v) -> str:
     return {bool: "a boolean", int: "an integer", float: "a float", str: "a string", list: "an array",
             dict: "a table"}.get(type(v), type(v).__name__)
 
-
-def as_float(x) -> float:
-    """float(x), with integers beyond float64 as infinity (refused later as not a 32-bit float)."""
-    try:
-        return float(x)
-    except OverflowError:
-        return math.copysign(math.inf, x)
-
-
-def degrees_hint(v: float, unit: str) -> str:
-    """'; that looks like degrees (...)' for an angle in radians that only makes sense as degrees."""
-    if unit == "radians" and v > 2.0 * math.pi:
-        return f"; that looks like degrees: D3DLIGHT9's angles are radians ({v:g}° = {math.radians(v):.6g} radians)"
-    return ""
-
-
-def fits_f32(m) -> bool:
-    """Every entry finite and representable as a 32-bit float (what the GPU receives)."""
-    return d3d.fits_float32(m)
-
-
-def short(v) -> str:
-    s = repr(v)
-    return s if len(s) <= 40 else s[:37] + "..."

@@ -17,11 +17,12 @@ import argparse
 import json
 import math
 
-from .. import d3d
-from ..files import write_text
-from .sections import PI_F32, TABLE_KEYS
+from dataclasses import fields
 
-PHI_MAX = PI_F32      # a spot's Phi may be up to float32(pi), D3DX_PI as D3D9 holds it
+from .. import d3d
+from ..d3d import rules
+from ..files import write_text
+from .sections import TABLE_KEYS
 
 NUMBER = {"type": "number"}
 BOOLEAN = {"type": "boolean"}
@@ -46,6 +47,12 @@ def number(minimum=None, maximum=None, *, above=None, below=None, description=No
     return out
 
 
+def bounded(b: rules.Bounds) -> dict:
+    """A number within d3d.rules' Bounds (the loader's and the device's), angles described as such."""
+    low = {"above": b.lo} if b.lo_open else {"minimum": b.lo}
+    return number(maximum=b.hi, **low, description="radians, full cone angle" if b.unit == "radians" else None)
+
+
 def integer(lo: int, hi: int) -> dict:
     return {"type": "integer", "minimum": lo, "maximum": hi}
 
@@ -65,6 +72,17 @@ FVF = {"type": "string", "pattern": rf"^\s*{_PART}\s*(\|\s*{_PART}\s*)*$",
        "description": "D3DFVF parts joined by |: xyz or xyzrhw, with any of normal, diffuse, specular"}
 KINDS = [t.split(".", 1)[1] for t in TABLE_KEYS if t.startswith("heightfield.")]
 
+def model_fields(model, bounds: dict, skip=()) -> dict:
+    """A Light's or Material's fields: colours as D3DCOLORVALUEs, vectors, numbers within the bounds
+    SetLight enforces (d3d.rules: the loader's and the device's)."""
+    out = {}
+    for f in fields(model):
+        if f.name not in skip:
+            n = rules.vector_length(model, f.name)
+            out[f.name] = COLORVALUE if n == 4 else vector(n) if n else bounded(bounds.get(f.name, rules.ANY))
+    return out
+
+
 # What each key's value looks like, by table. Tables nested in a draw or block ("draw.material") take
 # the values of the table of that name; render_state's come from app.d3d.
 VALUES = {
@@ -72,20 +90,15 @@ VALUES = {
          "render_state": ref("render_state"), "material": ref("material"),
          "light": array_of(ref("light")), "draw": array_of(ref("draw")), "heightfield": ref("heightfield"),
          "block": array_of(ref("block"))},
-    "target": {"width": integer(1, 16384), "height": integer(1, 16384), "clear": COLOR,
-               "clear_z": number(0, 1)},
+    "target": {"width": integer(1, rules.MAX_TARGET_SIZE), "height": integer(1, rules.MAX_TARGET_SIZE),
+               "clear": COLOR, "clear_z": bounded(rules.CLEAR_Z)},
     "transform": {"world": MATRIX, "view": MATRIX, "projection": MATRIX},
     "camera": {"eye": vector(3), "at": vector(3), "up": vector(3),
                "fov_y": number(above=0, below=180, description="degrees"),
                "near": number(above=0), "far": NUMBER},
-    "material": {"diffuse": COLORVALUE, "ambient": COLORVALUE, "specular": COLORVALUE,
-                 "emissive": COLORVALUE, "power": NUMBER},
+    "material": model_fields(d3d.Material, {}),
     "light": {"index": integer(0, 0xFFFFFFFF), "enabled": BOOLEAN, "type": {"enum": list(d3d.D3DLIGHTTYPES)},
-              "diffuse": COLORVALUE, "specular": COLORVALUE, "ambient": COLORVALUE, "position": vector(3),
-              "direction": vector(3), "range": number(0, d3d.MAX_RANGE), "falloff": NUMBER,
-              "attenuation0": number(0), "attenuation1": number(0),
-              "attenuation2": number(0), "theta": number(0, description="radians, full cone angle"),
-              "phi": number(0, PHI_MAX, description="radians, full cone angle")},
+              **model_fields(d3d.Light, rules.LIGHT_BOUNDS, skip=("type",))},
     "draw": {"primitive": {"enum": list(d3d.PRIMITIVES)}, "fvf": FVF,
              "positions": array_of({"type": "array", "items": NUMBER, "minItems": 3, "maxItems": 4}, minItems=1),
              "normals": array_of(vector(3)), "diffuse": array_of(COLOR), "specular": array_of(COLOR),

@@ -9,23 +9,23 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
 from .. import d3d
+from ..d3d import rules
 from ..d3d import FVF, Light, LightSlot, Material, RenderState
-from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target, f32
+from .model import Block, Camera, Draw, HeightFieldSpec, Scene, Target
 from ..files import shown
 from .heightfield import read_heightmap
-from .reader import Reader, SceneError, degrees_hint, fits_f32, read_toml, tname
+from .reader import Reader, SceneError, read_toml, tname
 
 
-_LIGHT_FIELDS = ("type", "diffuse", "specular", "ambient", "position", "direction", "range", "falloff",
-                 "attenuation0", "attenuation1", "attenuation2", "theta", "phi")
-_MATERIAL_KEYS = frozenset({"diffuse", "ambient", "specular", "emissive", "power"})
+_LIGHT_FIELDS = tuple(f.name for f in fields(Light))            # the file's keys are the model's fields
+_MATERIAL_KEYS = frozenset(f.name for f in fields(Material))
 _RENDER_STATE_KEYS = frozenset(RenderState.__dataclass_fields__)
 _PER_DRAW_KEYS = frozenset({"world", "view", "projection", "render_state", "material", "light"})
 # Every table's allowed keys, in one place: the parsers check against it, and the docs generate a schema
@@ -52,7 +52,7 @@ TABLE_KEYS = {
     "heightfield.waves": frozenset({"kind", "height", "amplitude", "wavelength", "phase"}),
     "heightfield.heightmap": frozenset({"kind", "height", "image", "spacing", "scale", "origin"}),
 }
-PI_F32 = f32(math.pi)              # D3DX_PI as D3D9 holds it: a spot's Phi may be up to this
+POSITIVE = rules.Bounds(0.0, lo_open=True)
 _ORDER_RE = re.compile(r"""^\s*\[\[\s*(["']?)(draw|block)\1\s*\]\]""", re.MULTILINE)
 
 
@@ -109,10 +109,10 @@ def _view_and_projection(r: Reader, data: dict, transform: dict, target: Target)
             raise SceneError(r.path, "transform", k, "give either [camera] or transform.view/projection, not both")
     camera = _camera(r, r.table(data, "camera", ""))
     view, projection = camera.view(), camera.projection(target.width, target.height)
-    if not fits_f32(view):
+    if not d3d.fits_float32(view):
         raise r.err("camera", "eye", "the view matrix (D3DXMatrixLookAtLH) overflows 32-bit floats")
-    if not fits_f32(projection):
-        bad = "fov_y" if not fits_f32(projection[:2, :2]) else "far"
+    if not d3d.fits_float32(projection):
+        bad = "fov_y" if not d3d.fits_float32(projection[:2, :2]) else "far"
         raise r.err("camera", bad, "the projection (D3DXMatrixPerspectiveFovLH) overflows 32-bit floats "
                                    f"(fov_y {camera.fov_y:g}, near {camera.near:g}, far {camera.far:g})")
     return camera, view, projection
@@ -154,10 +154,10 @@ def _in_file_order(path: Path, order: Optional[list], draws: list, blocks: list)
 
 def parse_target(r: Reader, t: dict) -> Target:
     r.no_unknown(t, TABLE_KEYS["target"], "target")
-    return Target(width=r.integer(t, "width", "target", 640, lo=1, hi=16384),
-                  height=r.integer(t, "height", "target", 480, lo=1, hi=16384),
-                  clear=r.color(t, "clear", "target", 0xFF000000),
-                  clear_z=r.number(t, "clear_z", "target", 1.0, lo=0.0, hi=1.0))
+    width, height = r.integer(t, "width", "target", 640), r.integer(t, "height", "target", 480)
+    r.check("target", rules.size_problem(width, height))
+    return Target(width=width, height=height, clear=r.color(t, "clear", "target", 0xFF000000),
+                  clear_z=r.number(t, "clear_z", "target", 1.0, rules.CLEAR_Z))
 
 
 def _camera(r: Reader, t: dict) -> Camera:
@@ -166,10 +166,10 @@ def _camera(r: Reader, t: dict) -> Camera:
     eye = r.vector(t, "eye", tb, 3, required=True)
     at = r.vector(t, "at", tb, 3, required=True)
     up = r.vector(t, "up", tb, 3, (0.0, 1.0, 0.0))
-    fov = r.number(t, "fov_y", tb, 45.0, lo=0.0, lo_open=True)
+    fov = r.number(t, "fov_y", tb, 45.0, POSITIVE)
     if fov >= 180.0:
         raise r.err(tb, "fov_y", f"must be below 180 degrees, got {fov:g}")
-    near = r.number(t, "near", tb, 1.0, lo=0.0, lo_open=True)
+    near = r.number(t, "near", tb, 1.0, POSITIVE)
     far = r.number(t, "far", tb, 1000.0)
     if not far > near:
         raise r.err(tb, "far", f"must be greater than near ({near:g}), got {far:g}")
@@ -194,13 +194,23 @@ def parse_render_state(r: Reader, t: dict, base: RenderState, tb: str) -> Render
     return base.updated(**changes)
 
 
+def _fields(r: Reader, t: dict, tb: str, model, skip=()) -> dict:
+    """The fields of a Light or Material as the table gives them, their types checked and their values
+    not yet (d3d.rules does, for the device too); a field left out is zero, as in a ZeroMemory'd struct."""
+    out = {}
+    for f in fields(model):
+        if f.name not in skip:
+            n = rules.vector_length(model, f.name)
+            out[f.name] = r.raw_vector(t, f.name, tb, n, f.default) if n else r.raw_number(t, f.name, tb, f.default)
+    return out
+
+
 def parse_material(r: Reader, t: dict, tb: str = "material") -> Material:
-    """A D3DMATERIAL9, every field rounded to float32 as D3D9 holds it; fields left out are zero."""
+    """A D3DMATERIAL9 checked as SetMaterial checks it, every field as D3D9 holds it (float32)."""
     r.no_unknown(t, TABLE_KEYS["material"], tb)
-    z = (0.0, 0.0, 0.0, 0.0)
-    return Material(diffuse=f32(r.vector(t, "diffuse", tb, 4, z)), ambient=f32(r.vector(t, "ambient", tb, 4, z)),
-                    specular=f32(r.vector(t, "specular", tb, 4, z)),
-                    emissive=f32(r.vector(t, "emissive", tb, 4, z)), power=f32(r.number(t, "power", tb, 0.0)))
+    material = Material(**_fields(r, t, tb, Material))
+    r.check(tb, rules.material_problem(material))
+    return rules.held(material)
 
 
 def _light_entry(r: Reader, t: dict, tb: str, default_index: Optional[int], base: dict) -> LightSlot:
@@ -262,38 +272,17 @@ def _draw_lights(r: Reader, t: dict, tb: str, frame_lights: tuple) -> Optional[t
 
 
 def parse_light(r: Reader, t: dict, tb: str) -> Light:
-    """A D3DLIGHT9 checked as strictly as D3D9's SetLight (D3DERR_INVALIDCALL), naming the field.
-
-    Fields left out are zero, as in a ZeroMemory'd D3DLIGHT9.
-    """
+    """A D3DLIGHT9 checked as strictly as D3D9's SetLight (D3DERR_INVALIDCALL), naming the field, every
+    field as D3D9 holds it (float32). Fields left out are zero, as in a ZeroMemory'd D3DLIGHT9."""
     kind = r.choice(t, "type", tb, d3d.D3DLIGHTTYPES, None)
-    num = lambda k, **kw: f32(r.number(t, k, tb, 0.0, **kw))
-    vec = lambda k, n: f32(r.vector(t, k, tb, n, (0.0,) * n))
-    # Every field as D3D9 holds it (float32): float32(pi) is a little above pi, and is a valid Phi.
-    light = Light(type=kind, diffuse=vec("diffuse", 4), specular=vec("specular", 4), ambient=vec("ambient", 4),
-                  position=vec("position", 3), direction=vec("direction", 3),
-                  range=num("range", lo=0.0, hi=d3d.MAX_RANGE), falloff=num("falloff"),
-                  attenuation0=num("attenuation0", lo=0.0), attenuation1=num("attenuation1", lo=0.0),
-                  attenuation2=num("attenuation2", lo=0.0),
-                  theta=num("theta", lo=0.0, unit="radians"), phi=num("phi", lo=0.0, hi=PI_F32, unit="radians"))
-    if kind in ("directional", "spot") and not np.linalg.norm(light.direction) > 0:
-        raise r.err(tb, "direction", f"a {kind} light needs a non-zero direction")
-    if kind in ("point", "spot"):
-        if light.attenuation0 == light.attenuation1 == light.attenuation2 == 0.0:
-            raise r.err(tb, "attenuation0",
-                        "attenuation0, attenuation1 and attenuation2 are all zero (1/0 at the light)")
-    if kind == "spot" and light.phi < light.theta:
-        raise r.err(tb, "phi", f"must be >= theta ({light.theta:g} radians) for a spot light, got {light.phi:g} "
-                               f"radians{degrees_hint(light.theta, 'radians')}")
-    return light
+    light = Light(type=kind, **_fields(r, t, tb, Light, skip=("type",)))
+    r.check(tb, rules.light_problem(light))
+    return rules.held(light)
 
 
 def check_world_view(r: Reader, wv: np.ndarray, has_normal: bool, table: str, key: str) -> None:
-    if not fits_f32(wv):
-        raise r.err(table, key, "World·View overflows 32-bit floats")
-    if has_normal and not fits_f32(d3d.normal_matrix(wv)):
-        raise r.err(table, key, "World·View is too close to singular: the inverse-transpose that carries "
-                                "normals overflows 32-bit floats")
+    if (msg := rules.world_view_problem(wv, has_normal)) is not None:
+        raise r.err(table, key, msg)
 
 
 def _check_block_extent(r: Reader, b: Block, t: dict, hf: HeightFieldSpec) -> None:
@@ -346,7 +335,7 @@ def _draw(r: Reader, t: dict, i: int, frame: dict) -> Draw:
     pos = r.array(t, "positions", tb, 4 if fvf.rhw else 3, required=True)
     n = len(pos)
     if fvf.rhw:
-        check_rhw(r, pos[:, 3], tb)
+        r.check(tb, rules.rhw_problem(pos[:, 3]))
     verts = np.zeros(n, dtype=fvf.dtype)
     verts["position"] = pos
     for key, has, col in (("normals", fvf.normal, None), ("diffuse", fvf.diffuse, "diffuse"),
@@ -385,15 +374,6 @@ def _draw(r: Reader, t: dict, i: int, frame: dict) -> Draw:
                 **_draw_state(r, t, tb, frame))
 
 
-def check_rhw(r: Reader, rhw: np.ndarray, tb: str) -> None:
-    """rhw = 1/w drives perspective-correct interpolation: it must be > 0, and 1/rhw a 32-bit float."""
-    bad = ~(rhw >= 1.0 / d3d.FLT_MAX)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise r.err(tb, f"positions[{i}][3]", f"rhw (1/w) must be > 0 with 1/rhw a finite 32-bit float "
-                                              f"(>= {1.0 / d3d.FLT_MAX:.3g}), got {rhw[i]:g}")
-
-
 def _block(r: Reader, t: dict, i: int, frame: dict) -> Block:
     tb = f"block[{i}]"
     r.no_unknown(t, TABLE_KEYS["block"], tb)
@@ -404,7 +384,7 @@ def _block(r: Reader, t: dict, i: int, frame: dict) -> Block:
     if cells > max_cells:
         raise r.err(tb, "cells", f"{cells} cells give {(cells + 1) ** 2} vertices; 16-bit indices address at "
                                  f"most {d3d.MAX_INDEX16_VERTICES} (cells <= {max_cells})")
-    cw = r.number(t, "cell_width", tb, 32.0, lo=0.0, lo_open=True)
+    cw = r.number(t, "cell_width", tb, 32.0, POSITIVE)
     origin = r.vector(t, "origin", tb, 3, (0.0, 0.0, 0.0))
     diffuse = r.color(t, "diffuse", tb)
     gradient = None
@@ -447,7 +427,7 @@ def _heightfield(r: Reader, t: dict) -> HeightFieldSpec:
             read_heightmap(p)
         except ValueError as e:
             raise r.err(tb, "image", f"{shown(p)}: {e}" if shown(p) not in str(e) else str(e)) from None
-        spec = replace(spec, image=p, spacing=r.number(t, "spacing", tb, 32.0, lo=0.0, lo_open=True),
+        spec = replace(spec, image=p, spacing=r.number(t, "spacing", tb, 32.0, POSITIVE),
                        scale=r.number(t, "scale", tb, 255.0),
                        origin=r.vector(t, "origin", tb, 2, (0.0, 0.0)))
     return spec

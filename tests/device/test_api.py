@@ -66,6 +66,43 @@ def test_structs_are_zeroed_like_zeromemory_and_mutable():
     assert d3d9.D3DLIGHT9().Diffuse == (0, 0, 0, 0)            # no default shared between structs
 
 
+def test_structs_have_d3d9s_fields_in_d3d9s_order():
+    """The contract's D3DLIGHT9 and D3DMATERIAL9, written out here by hand from d3d9types.h (bug: the
+    struct made from the scene model under the wrong names, or a model field the C struct lacks)."""
+    from dataclasses import fields
+    assert [f.name for f in fields(d3d9.D3DLIGHT9)] == [
+        "Type", "Diffuse", "Specular", "Ambient", "Position", "Direction", "Range", "Falloff", "Attenuation0",
+        "Attenuation1", "Attenuation2", "Theta", "Phi"]
+    assert [f.name for f in fields(d3d9.D3DMATERIAL9)] == ["Diffuse", "Ambient", "Specular", "Emissive", "Power"]
+    # positional, as a C aggregate initialiser reads: D3DLIGHT9 light = {D3DLIGHT_POINT, {1, 1, 1, 1}, ...}
+    light = d3d9.D3DLIGHT9(d3d9.D3DLIGHT_POINT, (1.0, 1.0, 1.0, 1.0))
+    assert light.Type == d3d9.D3DLIGHT_POINT and light.Diffuse == (1.0, 1.0, 1.0, 1.0) and light.Specular == (0, 0, 0, 0)
+
+
+def test_get_light_and_material_give_back_the_struct_as_d3d9_holds_it():
+    """GetLight returns every field of the light SetLight took, as float32 (bug: a field lost or swapped
+    in the move between the struct and the model, e.g. Ambient read from Specular)."""
+    with d3d9.Device(8, 8, device="software") as dev:
+        given = d3d9.D3DLIGHT9(Type=d3d9.D3DLIGHT_SPOT, Diffuse=(0.1, 0.2, 0.3, 0.4), Specular=(0.5, 0.6, 0.7, 0.8),
+                               Ambient=(0.9, 1.0, 1.1, 1.2), Position=(1.0, 2.0, 3.0), Direction=(0.0, -1.0, 0.5),
+                               Range=100.0, Falloff=1.5, Attenuation0=0.25, Attenuation1=0.125, Attenuation2=0.0625,
+                               Theta=0.3, Phi=0.6)
+        dev.SetLight(2, given)
+        got = dev.GetLight(2)
+        assert got.Type == d3d9.D3DLIGHT_SPOT
+        for name in ("Diffuse", "Specular", "Ambient", "Position", "Direction"):
+            assert getattr(got, name) == tuple(float(np.float32(x)) for x in getattr(given, name)), name
+        for name in ("Range", "Falloff", "Attenuation0", "Attenuation1", "Attenuation2", "Theta", "Phi"):
+            assert getattr(got, name) == float(np.float32(getattr(given, name))), name
+        mat = d3d9.D3DMATERIAL9(Diffuse=(0.1, 0.2, 0.3, 1.0), Ambient=(0.4, 0.5, 0.6, 1.0), Specular=(0.7, 0.8, 0.9, 1.0),
+                                Emissive=(0.01, 0.02, 0.03, 0.0), Power=12.5)
+        dev.SetMaterial(mat)
+        back = dev.GetMaterial()
+        for name in ("Diffuse", "Ambient", "Specular", "Emissive"):
+            assert getattr(back, name) == tuple(float(np.float32(x)) for x in getattr(mat, name)), name
+        assert back.Power == 12.5
+
+
 @pytest.mark.parametrize("fvf, size, offsets", [
     (d3d9.D3DFVF_XYZ, 12, {"position": 0}),
     (d3d9.D3DFVF_XYZ | d3d9.D3DFVF_NORMAL | d3d9.D3DFVF_DIFFUSE, 28, {"position": 0, "normal": 12, "diffuse": 24}),

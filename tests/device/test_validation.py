@@ -77,6 +77,12 @@ def nan_position():
     return v
 
 
+def nan_vertex(k, n=4):
+    v = triangle(n)
+    v["position"][k, 1] = np.nan
+    return v
+
+
 def with_nan_at_1_2():
     m = np.identity(4)
     m[1, 2] = math.nan
@@ -124,6 +130,9 @@ DRAW_CASES = [
     ("float_indices", dip(indices=(0.0, 1.0, 2.0)), "DrawIndexedPrimitiveUP: index_data: must hold integers"),
     ("nan_vertex_position", dp(vertices=nan_position()),
      'DrawPrimitiveUP: vertex_data["position"][2][1]: must be a finite 32-bit float, got nan'),
+    # the vertex is named as the caller counts it, from 0 of vertex_data, not of min_vertex_index
+    ("nan_vertex_after_min_vertex_index", dip(indices=(1, 2, 3), min_index=1, num=3, vertices=nan_vertex(3)),
+     'DrawIndexedPrimitiveUP: vertex_data["position"][3][1]: must be a finite 32-bit float, got nan'),
     ("vertices_as_a_list", dp(vertices=[(0, 0, 0)] * 3), "DrawPrimitiveUP: vertex_data: must be a vertex_array"),
 ]
 
@@ -133,6 +142,9 @@ CASES = [
      "SetLight: light.Range: "),
     ("light_range_above_sqrt_flt_max", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Range": 2e19})),
      "SetLight: light.Range: "),
+    ("attenuation_that_float32_makes_zero", None,
+     lambda d: d.SetLight(1, D3DLIGHT9(Type=d3d9.D3DLIGHT_POINT, Range=5.0, Attenuation0=1e-46)),
+     "SetLight: light.Attenuation0: attenuation0, attenuation1 and attenuation2 are all zero"),
     ("point_light_all_attenuations_zero", None,
      lambda d: d.SetLight(1, D3DLIGHT9(Type=d3d9.D3DLIGHT_POINT, Range=5.0)),
      "SetLight: light.Attenuation0: attenuation0, attenuation1 and attenuation2 are all zero"),

@@ -150,6 +150,10 @@ CASES = [
      "all zero"),
     ("spot-attenuation-all-zero", mutate(BASE, (("light",), [{**SPOT, "attenuation0": 0.0}])), "light[0]",
      "attenuation0", "all zero"),
+    # 1e-46 is no float32 but zero: the light D3D9 holds divides by zero at the light (bug: the checks
+    # across fields read the file's values, not the float32 ones the GPU gets)
+    ("point-attenuation-float32-zero", mutate(BASE, (L0 + ("attenuation0",), 1e-46)), "light[0]", "attenuation0",
+     "all zero"),
     ("nine-lights-enabled", mutate(BASE, (("light",), [{}] * 9)), "light[8]", "enabled", "at most 8"),
     ("nine-lights-sparse-indices", mutate(BASE, (("light",), [{"index": 7 * i} for i in range(9)])), "light[8]",
      "enabled", "9 lights enabled"),
