@@ -29,7 +29,6 @@ from ..plan.options import DrawOptions, drawing
 from .renderer import render_with_coverage
 
 GL = None                  # PyOpenGL's GL module, imported by the first LegacyRenderer (import_gl)
-MAX_LIGHTS = d3d.MAX_ACTIVE_LIGHTS
 GL_BGRA = 0x80E1
 PRIMITIVES = {"trianglelist": 0x0004, "trianglestrip": 0x0005, "trianglefan": 0x0006}
 
@@ -108,7 +107,7 @@ class LegacyRenderer:
         """glLight for the lights in force at `draw`, in eye space (the modelview is the identity)."""
         GL.glMatrixMode(GL.GL_MODELVIEW)
         GL.glLoadIdentity()
-        for i in range(MAX_LIGHTS):
+        for i in range(d3d.MAX_ACTIVE_LIGHTS):
             GL.glDisable(GL.GL_LIGHT0 + i)
         for light in gl_lights(scene, draw):
             self._set_light(light)
