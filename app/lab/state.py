@@ -127,7 +127,7 @@ class LabState:
         """The terrain's blocks as [[block]] tables, in the order they are drawn."""
         if self.terrain is None:
             return []
-        return [replace(b, render_state=self._state(b.render_state))
+        return [replace(b, render_state=self._state(b.render_state), lights=self._own_lights(b.lights))
                 for b in (self.terrain.block(*k) for k in self.terrain.keys())]
 
     def scene(self, width: Optional[int] = None, height: Optional[int] = None) -> Scene:
@@ -171,8 +171,7 @@ class LabState:
                 cache = self._terrain_draws
                 for key in self.terrain.keys():
                     if key not in cache:       # keep each block's Draw, and so its static buffers
-                        d = self.terrain.blocks[key]
-                        cache[key] = replace(d, render_state=self._state(d.render_state)) if self.overrides else d
+                        cache[key] = self._draw(self.terrain.blocks[key])
                 terrain = [cache[k] for k in self.terrain.keys()]
                 self._draws = (self._with_terrain(scene.items, terrain), DrawOptions(upload="static"))
         return self._draws
@@ -213,7 +212,8 @@ class LabState:
         slots[index] = replace(slot, enabled=not slot.enabled)
         self.lights = tuple(sorted(slots.values(), key=lambda s: s.index))
         if any(it.lights is not None for it in self.base.items):
-            self._changed(states=False)    # the draws carry their lights: make them again
+            # the draws carry their lights: make them again, the terrain's too when its template does
+            self._changed(states=self.terrain is not None and self._template().lights is not None)
         return f"light {index} ({slots[index].light.type}) {_onoff(slots[index].enabled)}"
 
     def set_grid(self, cells: Optional[int]) -> str:

@@ -161,13 +161,13 @@
 
   // --- the lab's state: key overrides on every draw's render state, lights, grid/terrain, camera ----
   // Sets of light slots (page.py: _LightSets): the frame's, and the draws' own; a slot is on where its
-  // scene state says so, turned over where keys 1-8 flipped its index (in the sets keys reach).
+  // scene state says so, turned over where keys 1-8 flipped its index (in every set that has it).
   const lightSets = DATA.lights.sets.map((set) => Object.assign({}, set, {
     slots: set.slots.map((s) => Object.assign({}, s, { rec: new Float32Array(bytes(s.record).buffer), view: null })),
     ubo: gl.createBuffer() }));
   const frameLights = lightSets[DATA.lights.frame];
   const flipped = new Set();
-  const isOn = (set, s) => s.enabled !== (set.flips && flipped.has(s.index));
+  const isOn = (set, s) => s.enabled !== flipped.has(s.index);
   const enabled = (set) => set.slots.filter((s) => isOn(set, s));
   const countsOf = (set) => DATA.light_types.map((t) => enabled(set).filter((s) => s.type === t).length).join("");
   const start = { config: DATA.config };

@@ -124,10 +124,9 @@ def _programs(draws, lightsets) -> dict:
 def _configs(scene: Scene) -> tuple:
     """The grid sizes and terrains G and B reach from the scene, as the lab makes them: ({config id:
     {draws: [draw ids], words: the lab's words for them, next: {key: [config id, the lab's line]}}},
-    [(the distinct Draws, whether keys 1-8 turn over its own light slots)], in first-use order). The
-    draws carry the scene's own render states and per-draw state; the keys' overrides are the script's.
-    The lab's terrain blocks keep the template's own lights as it made them (LabState toggles the
-    slots of the scene's draws and blocks, not of the terrain's cached Draws), so the page does too."""
+    [the distinct Draws], in first-use order). The draws carry the scene's own render states and
+    per-draw state; the keys' overrides and light toggles are the script's (keys 1-8 reach the terrain's
+    blocks' own lights too, as the lab's do)."""
     state = LabState(scene)
     draws, draw_ids, configs = [], {}, {}
 
@@ -151,15 +150,12 @@ def _configs(scene: Scene) -> tuple:
         seen.add(where)
         s = copy_at(where)
         ids = []
-        terrain = set() if s.terrain is None else {id(b) for b in s.terrain.blocks.values()}
         for d in s.frame_draws()[0]:
-            flips = d.lights is None or id(d) not in terrain     # keys 1-8 reach its own lights
             k = (d.primitive, d.fvf.name, d.vertices.tobytes(), None if d.indices is None else d.indices.tobytes(),
-                 d.world.tobytes(), d.render_state, _bytes(d.view), _bytes(d.projection), d.material, d.lights,
-                 flips)
+                 d.world.tobytes(), d.render_state, _bytes(d.view), _bytes(d.projection), d.material, d.lights)
             if k not in draw_ids:
                 draw_ids[k] = len(draws)
-                draws.append((d, flips))
+                draws.append(d)
             ids.append(draw_ids[k])
         cid = f"c{len(configs)}"
         configs[where] = {"id": cid, "draws": ids, "words": s.summary()[7:], "next": {}}
@@ -189,7 +185,7 @@ class _LightSets:
     a draw's own (Draw.lights: every slot in force at it), in the frame's View (following the camera) or
     the draw's own (fixed: the lab's camera moves only the frame's View). Each slot carries its Lights
     block record in that View (lights_block) and its world-space position and direction, for the script
-    to move after a camera move; `flips`: whether keys 1-8 turn the set's slots over."""
+    to move after a camera move. Keys 1-8 turn a slot over in every set that has it, as LabState does."""
 
     def __init__(self, scene: Scene):
         self.scene, self.sets, self.ids = scene, [], {}
@@ -199,9 +195,9 @@ class _LightSets:
         self.frame_slots = tuple(frame[i] for i in sorted(frame))
         self.frame = self.of(None, None)
 
-    def of(self, lights, view, flips: bool = True) -> int:
+    def of(self, lights, view) -> int:
         """The id of the set `lights` (None: the frame's) under `view` (None: the frame's)."""
-        key = (lights, _bytes(view), flips or lights is None)
+        key = (lights, _bytes(view))
         if key not in self.ids:
             slots = self.frame_slots if lights is None else lights
             at = self.scene.view if view is None else view
@@ -212,7 +208,7 @@ class _LightSets:
                                 "record": _b64(record), "position": [float(x) for x in s.light.position],
                                 "direction": [float(x) for x in s.light.direction]})
             self.ids[key] = len(self.sets)
-            self.sets.append({"follows_camera": view is None, "flips": key[2], "slots": records})
+            self.sets.append({"follows_camera": view is None, "slots": records})
         return self.ids[key]
 
 
@@ -230,7 +226,7 @@ def page_data(scene: Scene, name: str = "") -> dict:
     configs, draws = _configs(scene)
     lightsets = _LightSets(scene)
     meshes, total = [], 0
-    for d, flips in draws:
+    for d in draws:
         stride, attributes = _attributes(d)
         vertices = _b64(d.vertices.tobytes())
         indices = None if d.indices is None else _b64(d.indices.astype("<u2").tobytes())
@@ -243,7 +239,7 @@ def page_data(scene: Scene, name: str = "") -> dict:
                        "count": d.index_count, "stride": stride, "attributes": attributes,
                        "vertices": vertices, "indices": indices, "world": _matrix(d.world),
                        "draw": _b64(draw_block(st := scene.state_at(d), d, d.world @ st.view, size)),
-                       "own_view": d.view is not None, "lights": lightsets.of(d.lights, d.view, flips),
+                       "own_view": d.view is not None, "lights": lightsets.of(d.lights, d.view),
                        "state": {f: getattr(d.render_state, f) for f in STATE_FIELDS}})
     # LabState.toggle_light's check: each of the scene's draws with lights of its own, in file order
     checks = [[it.where, lightsets.of(it.lights, it.view)] for it in scene.items if it.lights is not None]
@@ -261,7 +257,7 @@ def page_data(scene: Scene, name: str = "") -> dict:
         "layout": {"light_words": LIGHT_WORDS, "light_field": LIGHT_FIELD, "lights_types": LIGHTS_TYPES,
                    "lights_count": LIGHTS_COUNT, "lights_words": LIGHTS_WORDS, "draw_words": DRAW_WORDS,
                    "draw_field": DRAW_FIELD},
-        "programs": _programs([d for d, _ in draws], lightsets.sets), "meshes": meshes, "configs": configs,
+        "programs": _programs(draws, lightsets.sets), "meshes": meshes, "configs": configs,
         "config": "c0", "lights": {"sets": lightsets.sets, "frame": lightsets.frame, "checks": checks},
         "differ": scene.per_draw,
         "camera": {"eye": [float(x) for x in rig.eye], "at": [float(x) for x in rig.at],

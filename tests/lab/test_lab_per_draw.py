@@ -33,3 +33,32 @@ def test_title_says_when_draws_differ():
     """Bug: a title that shows the frame's lights as if every draw had them."""
     assert "lights 0 1 (draws differ)" in LabState(load_scene(LAMP_OFF)).title()
     assert "draws differ" not in LabState(load_scene(SCENE_DIR / "lights" / "point.toml")).title()
+
+
+def test_light_keys_reach_the_terrain_made_from_a_block_with_its_own_lights(tmp_path):
+    """B builds the terrain from the first block; when that block carries its own lights, keys 1-8 turn
+    its slots over in every terrain block too (bug: the terrain's blocks kept the template's lights as
+    the file gave them, in the frame drawn and in the scene saved, whatever the user pressed)."""
+    text = LAMP_OFF.read_text()
+    head, _, blocks = text.partition("[[block]]")
+    # the lamp-off block first: it is the template
+    own = ('[[block]]\ncells = 8\norigin = [0.0, 0.0, 0.0]\ndiffuse = 0xFFC0C8D8\n'
+           '[[block.light]]\nindex = 1\nenabled = false\n')
+    path = tmp_path / "template_with_own_lights.toml"
+    path.write_text(head + own)
+    s = LabState(load_scene(path))
+    s.add_block()
+    s.add_block()
+
+    def lamp(scene, draws):
+        return {scene.state_at(d).lights[1].enabled for d in draws}
+
+    sc = s.scene()
+    assert lamp(sc, s.frame_draws()[0]) == {False} and lamp(sc, frame_draws(sc)) == {False}
+    s.toggle_light(1)
+    sc = s.scene()
+    assert lamp(sc, s.frame_draws()[0]) == {True}        # what the window draws
+    assert lamp(sc, frame_draws(sc)) == {True}           # what `shot` saves and the page packs
+    s.toggle_light(1)
+    sc = s.scene()
+    assert lamp(sc, s.frame_draws()[0]) == {False} and lamp(sc, frame_draws(sc)) == {False}

@@ -479,3 +479,31 @@ def test_a_shader_the_browser_refuses_is_one_line_in_the_page(browser, pages):
         assert len(text.splitlines()) == 1 and "ERROR: 0:1: refused" in text
     finally:
         page.close()
+
+
+def test_light_keys_reach_the_terrain_of_a_template_with_its_own_lights(browser, pages, renderer, tmp_path):
+    """B builds the terrain from the first block, which here has the lamp (slot 1) off for itself; key 2
+    then turns the lamp on in every terrain block, as the lab does. Catches the page's terrain blocks
+    keeping the template's lights as the file gave them (the lab did so before issue 22's read-through)."""
+    text = (SCENES / "lights" / "lamp_off_for_one.toml").read_text()
+    path = tmp_path / "template_lamp_off.toml"
+    path.write_text(text.partition("[[block]]")[0] + '[[block]]\ncells = 8\norigin = [0.0, 0.0, 0.0]\n'
+                    'diffuse = 0xFFC0C8D8\n[[block.light]]\nindex = 1\nenabled = false\n')
+    scene = load_scene(path)
+    state = LabState(scene)
+    page = open_page(browser, pages(path))
+    try:
+        seen = []
+        for key in ("B", "B", "2", "2"):
+            page.key(*KEYS[key])
+            state.on_key(key)
+            lab = state.scene()
+            draws = state.frame_draws()[0]
+            seen.append({lab.state_at(d).lights[1].enabled for d in draws})
+            for i, d in enumerate(draws):
+                lights = base64.b64decode(page.eval(f"d3d9gl.lightsBlock({i})"))
+                assert lights == lights_block(state_lights(lab.state_at(d))), (key, d.where)
+            assert_close(frame(page, lab), lab_frame(renderer, state), "lights/lamp_off_for_one", f" after {key}")
+        assert seen == [{False}, {False}, {True}, {False}]        # the lamp did reach the terrain
+    finally:
+        page.close()
