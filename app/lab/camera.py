@@ -178,9 +178,10 @@ def _scene_center(scene: Scene) -> np.ndarray:
     return np.zeros(3) if corners is None else (corners[0] + corners[-1]) / 2
 
 
-def ground_clearance(scene: Scene, margin: float) -> Optional[Callable]:
-    """clearance(eye): how far a world point is above the terrain plus `margin`, in the first block's
-    own space (where the height field is y = f(x, z) + origin y); None when the scene has no blocks."""
+def ground(scene: Scene) -> Optional[tuple]:
+    """(world -> block space matrix, the block's origin y, its HeightField): the ground the orbit keeps
+    the eye above, the first block's terrain in its own space; None when the scene has no blocks (or
+    the block's World has no inverse). The web page's orbit takes the same (app/web)."""
     block = next((it for it in scene.items if isinstance(it, Block)), None)
     if block is None or scene.heightfield is None:
         return None
@@ -188,7 +189,15 @@ def ground_clearance(scene: Scene, margin: float) -> Optional[Callable]:
         to_block = np.linalg.inv(block.world)
     except np.linalg.LinAlgError:
         return None
-    field, base = HeightField(scene.heightfield), block.origin[1]
+    return to_block, block.origin[1], HeightField(scene.heightfield)
+
+
+def ground_clearance(scene: Scene, margin: float) -> Optional[Callable]:
+    """clearance(eye): how far a world point is above the terrain plus `margin`, in the first block's
+    own space (where the height field is y = f(x, z) + origin y); None when the scene has no blocks."""
+    if (found := ground(scene)) is None:
+        return None
+    to_block, base, field = found
 
     def clearance(eye) -> float:
         x, y, z, w = np.append(np.asarray(eye, np.float64), 1.0) @ to_block

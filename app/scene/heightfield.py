@@ -91,6 +91,12 @@ class HeightField:
     def range(self) -> tuple:
         return self.spec.range
 
+    @property
+    def samples(self) -> "np.ndarray | None":
+        """A height map's heights (rows z, columns x) in world units, before `height` is added; None for
+        the flat and waves kinds (formulas). For a program that evaluates the field itself (the page)."""
+        return self._img
+
     def height(self, x, z) -> np.ndarray:
         s = self.spec
         x, z = np.asarray(x, np.float64), np.asarray(z, np.float64)

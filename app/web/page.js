@@ -266,9 +266,45 @@
     horizontal = add(scale(horizontal, Math.cos(yaw)), scale(cross(axis, horizontal), Math.sin(yaw)));
     return add(rig.at, scale(add(scale(axis, Math.cos(theta)), scale(horizontal, Math.sin(theta))), r));
   }
+  // How far an eye is above the terrain plus the margin, in the first block's own space: lab/camera.py's
+  // ground_clearance, the height field evaluated in float64 as HeightField.height does.
+  const ground = DATA.camera.ground;
+  const groundSamples = ground && ground.kind === "heightmap" ? new Float64Array(bytes(ground.samples).buffer) : null;
+  function fieldHeight(x, z) {
+    const g = ground;
+    if (g.kind === "waves") {
+      const kx = 2 * Math.PI / g.wavelength[0], kz = 2 * Math.PI / g.wavelength[1];
+      return g.height + g.amplitude * Math.sin(kx * x + g.phase[0]) * Math.cos(kz * z + g.phase[1]);
+    }
+    if (g.kind !== "heightmap") return g.height;
+    const clip = (v, hi) => Math.min(Math.max(v, 0), hi);
+    const u = clip((x - g.origin[0]) / g.spacing, g.cols - 1), v = clip((z - g.origin[1]) / g.spacing, g.rows - 1);
+    const u0 = Math.min(Math.floor(u), Math.max(g.cols - 2, 0)), v0 = Math.min(Math.floor(v), Math.max(g.rows - 2, 0));
+    const u1 = Math.min(u0 + 1, g.cols - 1), v1 = Math.min(v0 + 1, g.rows - 1), fu = u - u0, fv = v - v0;
+    const at = (r, c) => groundSamples[r * g.cols + c];
+    const top = at(v0, u0) * (1 - fu) + at(v0, u1) * fu, bot = at(v1, u0) * (1 - fu) + at(v1, u1) * fu;
+    return g.height + (top * (1 - fv) + bot * fv);
+  }
+  function clearance(eye) {
+    const m = ground.to_block, p = [eye[0], eye[1], eye[2], 1], q = [0, 0, 0, 0];
+    for (let j = 0; j < 4; j++) for (let i = 0; i < 4; i++) q[j] += p[i] * m[4 * i + j];
+    const [x, y, z] = q[3] ? [q[0] / q[3], q[1] / q[3], q[2] / q[3]] : q;
+    return y - (ground.base + fieldHeight(x, z)) - ground.margin;
+  }
+  // CameraRig.orbit: a pitch that would take the eye below the ground stops at it, a turn that would
+  // even without pitch is not made, an eye already below may always move up.
   function orbit(dx, dy) {
-    const k = DATA.camera.orbit_per_pixel, eye = orbited(dx * k, dy * k);
-    if (eye) { rig.eye = eye; rig.moved = true; }
+    const k = DATA.camera.orbit_per_pixel, yaw = dx * k, pitch = dy * k, eye = orbited(yaw, pitch);
+    if (!eye) return;
+    rig.moved = true;
+    if (!ground || clearance(eye) >= Math.min(0, clearance(rig.eye))) { rig.eye = eye; return; }
+    if (clearance(orbited(yaw, 0)) < 0) return;
+    let lo = 0, hi = 1;                 // the largest share of the pitch that keeps the eye clear
+    for (let i = 0; i < 40; i++) {
+      const mid = (lo + hi) / 2;
+      if (clearance(orbited(yaw, mid * pitch)) >= 0) lo = mid; else hi = mid;
+    }
+    rig.eye = orbited(yaw, lo * pitch);
   }
   function pan(dx, dy) {
     const f = normalize(sub(rig.at, rig.eye)), r = normalize(cross(rig.up, f)), u = cross(f, r);
@@ -528,6 +564,7 @@
     provoking: provoking ? "WEBGL_provoking_vertex" : "reordered indices",
     key: (name) => onKey(name),
     drag: (button, dx, dy) => { (button === "left" ? orbit : pan)(dx, dy); dirty = true; },
+    clearance: (points) => points.map((p) => (ground ? clearance(p) : null)),
     wheel: (steps) => { zoom(steps); dirty = true; },
     frame: () => { draw(); return base64(read()); },
     words: () => words(),

@@ -32,8 +32,8 @@ from ..gl.blocks import (DRAW_FIELD, DRAW_WORDS, LIGHT_FIELD, LIGHT_WORDS, LIGHT
 from ..gl.renderer import ATTRIBUTE_FORMATS, ATTRIBUTE_SIZES
 from ..plan.variants import LIGHT_TYPE_ORDER, VariantKey
 from ..gl.variants import assemble, retarget
-from ..lab.camera import (FAR_MARGIN, ORBIT_RADIANS_PER_PIXEL, PAN_PER_PIXEL, ZOOM_PER_WHEEL_STEP, CameraRig,
-                          far_plane, scene_corners)
+from ..lab.camera import (FAR_MARGIN, GROUND_MARGIN, ORBIT_RADIANS_PER_PIXEL, PAN_PER_PIXEL, ZOOM_PER_WHEEL_STEP,
+                          CameraRig, far_plane, ground, scene_corners)
 from ..lab.keys import KEYS
 from ..lab.state import SHADE_CYCLE, LabState
 from ..scene import Scene
@@ -50,10 +50,8 @@ STATE_FIELDS = ("shademode", "lighting", "specularenable", "specular_model", "lo
 # The lab's key lines the page offers (keys.py's labels); its other keys need Python or desktop GL.
 PAGE_KEYS = ("left drag", "right drag", "wheel", "R", "M", "L", "1 .. 8", "C", "V", "N", "G", "B",
              "Shift+B, Backspace")
-# Where the page's key does less than the lab's: its orbit knows no terrain surface (the lab's stops
-# above it, from the height field), and B adds only the lecture's four blocks.
-PAGE_HELP = {"left drag": "orbit the camera around its target",
-             "B": f"add the next terrain block (the first {TERRAIN_BLOCKS}, from the first block)"}
+# Where the page's key does less than the lab's: B adds only the lecture's four blocks.
+PAGE_HELP = {"B": f"add the next terrain block (the first {TERRAIN_BLOCKS}, from the first block)"}
 
 
 class PageError(ValueError):
@@ -212,6 +210,26 @@ class _LightSets:
         return self.ids[key]
 
 
+def _ground(scene: Scene, margin: float):
+    """What the lab's orbit keeps the eye above (lab.camera.ground), for the script to evaluate in float64
+    as HeightField does; None without blocks."""
+    found = ground(scene)
+    if found is None:
+        return None
+    to_block, base, field = found
+    s = field.spec
+    out = {"to_block": _matrix(to_block), "base": float(base), "margin": float(margin), "kind": s.kind,
+           "height": float(s.height)}
+    if s.kind == "waves":
+        out.update(amplitude=float(s.amplitude), wavelength=[float(w) for w in s.wavelength],
+                   phase=[float(p) for p in s.phase])
+    elif s.kind == "heightmap":
+        rows, cols = field.samples.shape
+        out.update(origin=[float(o) for o in s.origin], spacing=float(s.spacing), rows=rows, cols=cols,
+                   samples=_b64(np.ascontiguousarray(field.samples, "<f8").tobytes()))
+    return out
+
+
 def _matrix(m) -> list:
     return [float(x) for x in np.asarray(m, np.float64).reshape(16)]
 
@@ -266,7 +284,8 @@ def page_data(scene: Scene, name: str = "") -> dict:
                    "far": far if np.isfinite(far) else None,
                    "corners": None if corners is None else [[float(x) for x in c] for c in corners],
                    "orbit_per_pixel": ORBIT_RADIANS_PER_PIXEL, "zoom_per_step": ZOOM_PER_WHEEL_STEP,
-                   "pan_per_pixel": PAN_PER_PIXEL, "far_margin": FAR_MARGIN, "flt_epsilon": d3d.FLT_EPSILON},
+                   "pan_per_pixel": PAN_PER_PIXEL, "far_margin": FAR_MARGIN, "flt_epsilon": d3d.FLT_EPSILON,
+                   "ground": _ground(scene, GROUND_MARGIN * rig.start_distance)},
         "keys": [[label, help_lines[label]] for label in PAGE_KEYS],
     }
 

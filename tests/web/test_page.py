@@ -13,6 +13,7 @@ over max_diff, + 2.
 from __future__ import annotations
 
 import base64
+import json
 import re
 
 import numpy as np
@@ -23,6 +24,7 @@ from app.d3d import view_lights
 from app.gl.blocks import draw_block, lights_block
 from app.plan.variants import VariantKey, slot_order, state_lights
 from app.gl.variants import assemble, retarget
+from app.lab.camera import ORBIT_RADIANS_PER_PIXEL, scene_corners
 from app.lab.state import LabState
 from app.resources import ROOT
 from app.scene import load_scene
@@ -505,5 +507,37 @@ def test_light_keys_reach_the_terrain_of_a_template_with_its_own_lights(browser,
                 assert lights == lights_block(state_lights(lab.state_at(d))), (key, d.where)
             assert_close(frame(page, lab), lab_frame(renderer, state), "lights/lamp_off_for_one", f" after {key}")
         assert seen == [{False}, {False}, {True}, {False}]        # the lamp did reach the terrain
+    finally:
+        page.close()
+
+
+@pytest.mark.parametrize("name", ["lab/terrain_gouraud", "lab/heightmap_gouraud"])
+def test_orbit_stops_above_the_terrain_as_the_labs_does(browser, pages, name):
+    """Drags that would take the eye under the ground stop it above, where the lab's orbit stops it
+    (CameraRig.orbit with the lab's ground_clearance): the waves and the height map's bilinear samples,
+    evaluated by the script. Catches a page whose camera goes under the terrain (it had no ground before
+    issue 22's read-through), a height field evaluated other than HeightField does, and the block's
+    World or origin left out of the clearance."""
+    path = SCENES / f"{name}.toml"
+    scene = load_scene(path)
+    state = LabState(scene)
+    page = open_page(browser, pages(path))
+    try:
+        clamped = 0
+        for dx, dy in ((0, -300), (60, -300), (0, -400), (-40, 150), (0, -500)):
+            free = state.rig._orbited(dx * ORBIT_RADIANS_PER_PIXEL, dy * ORBIT_RADIANS_PER_PIXEL)
+            state.on_drag("left", dx, dy)
+            clamped += not np.allclose(state.rig.eye, free)
+            page.eval(f"d3d9gl.drag('left', {dx}, {dy})")
+            cam = page.eval("d3d9gl.camera()")
+            np.testing.assert_allclose(cam["eye"], state.rig.eye, rtol=1e-9, atol=1e-6 * state.rig.start_distance)
+            assert state._clearance(np.array(cam["eye"])) >= -1e-6 * state.rig.start_distance
+        assert clamped, "no drag reached the ground: the test moved nothing the ground stops"
+        # the clearance itself over the whole terrain, samples and cells between them alike
+        lo, hi = np.min(scene_corners(scene), axis=0), np.max(scene_corners(scene), axis=0)
+        rng = np.random.default_rng(7)
+        points = rng.uniform(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo), size=(200, 3))
+        got = page.eval(f"d3d9gl.clearance({json.dumps(points.tolist())})")
+        np.testing.assert_allclose(got, [state._clearance(p) for p in points], rtol=0, atol=1e-9 * (1 + np.ptp(points)))
     finally:
         page.close()
