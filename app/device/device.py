@@ -1,8 +1,9 @@
 """Device: IDirect3DDevice9's fixed-function calls as a thin recorder over the scene model.
 
-Set* calls change the device state (checked by d3d.rules, the rules the scene loader applies too, so a
-refused call leaves the state as it was and a frame the device accepts is a file the loader accepts); each Draw*UP call copies its vertices and indices at the call, together with the
-states, transforms, lights and material in force, as one scene-model Draw; Present() turns the frame
+Set* calls change the device state, checked by d3d.rules (the rules the scene loader applies too, so a
+frame the device accepts is a file the loader accepts); a refused call leaves the state as it was. Each
+Draw*UP call copies its vertices and indices at the call, together with the states, transforms, lights
+and material in force, as one scene-model Draw; Present() turns the frame
 into one Scene (the state most draws share is the frame's, a draw carries its own where it differs) and
 renders it with the same Renderer as `render` (screen.py: the context, back buffer and window). scene()
 and save_scene() give that Scene and its file.

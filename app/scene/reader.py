@@ -121,10 +121,10 @@ class Reader:
             raise self.err(table, key, f"must be an array of tables ([[{key}]]), got {tname(v)}")
         return v
 
-    def check(self, table, problem: Optional[rules.Problem], key: Optional[str] = None) -> None:
-        """A rule's Problem as this file's SceneError: the field is the key (or `key`), with its entry."""
+    def check(self, table, problem: Optional[rules.Problem]) -> None:
+        """A rule's Problem (d3d.rules) as this file's SceneError: the model's field is the file's key."""
         if problem is not None:
-            raise self.err(table, problem.at(key or problem.field), problem.message)
+            raise self.err(table, problem.at(problem.field), problem.message)
 
     def raw_number(self, t, key, table, default=None, *, required=False):
         """A number as a float, only its type checked (d3d.rules checks the value)."""
@@ -256,4 +256,3 @@ class Reader:
 def tname(v) -> str:
     return {bool: "a boolean", int: "an integer", float: "a float", str: "a string", list: "an array",
             dict: "a table"}.get(type(v), type(v).__name__)
-

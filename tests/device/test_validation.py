@@ -169,6 +169,18 @@ CASES = [
     ("three_component_colour", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Diffuse": (1, 1, 1)})),
      "SetLight: light.Diffuse: must be an array of 4 numbers"),
     ("light_not_a_struct", None, lambda d: d.SetLight(1, SPOT), "SetLight: light: must be a D3DLIGHT9"),
+    # the device's own type checks, before the shared rules (bug: a string reaching float() as a
+    # ValueError with no call or field named, or "5" taken as 5)
+    ("range_as_a_string", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Range": "5"})),
+     "SetLight: light.Range: must be a number, got str"),
+    ("colour_component_as_a_string", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Diffuse": (1, "x", 1, 1)})),
+     "SetLight: light.Diffuse[1]: must be a number, got str"),
+    ("material_power_as_a_bool", None, lambda d: d.SetMaterial(D3DMATERIAL9(Power=True)),
+     "SetMaterial: material.Power: must be a number, got bool"),
+    ("matrix_of_strings", None, lambda d: d.SetTransform(d3d9.D3DTS_WORLD, [["1"] * 4] * 4),
+     "SetTransform: matrix: must be 4 rows"),
+    ("clear_z_as_a_string", None, lambda d: d.Clear(0, None, d3d9.D3DCLEAR_ZBUFFER, 0, "1", 0),
+     "Clear: z: must be a number, got str"),
     ("negative_light_index", None, lambda d: d.SetLight(-1, D3DLIGHT9(**SPOT)), "SetLight: index: "),
     ("ninth_enabled_light", eight_lights, lambda d: d.LightEnable(8, True),
      "LightEnable: index: would enable a ninth light (8; lights 0 1 2 3 4 5 6 7 are on)"),
