@@ -407,13 +407,13 @@ class Renderer:
         """D3D9's ProcessVertices for `draw`: (clip position, colour0, colour1), float32 (N, 4) each, read
         back with transform feedback from the same vertex shader the frame uses."""
         self.make_current()
-        return self._process_vertices(scene, draw, drawing(options).uber)
+        return self._process_vertices(scene, draw, drawing(options))
 
-    def _process_vertices(self, scene, draw, uber: bool):
+    def _process_vertices(self, scene, draw, options: DrawOptions):
         size = (scene.target.width, scene.target.height)
         state = scene.state_at(draw)
         world_view = draw.world @ state.view
-        key, mine = draw_variant(state_lights(state), draw, world_view, state.material, uber)
+        key, mine = draw_variant(state_lights(state), draw, world_view, state.material, options.uber)
         if key.shade != "gouraud":
             key = dataclasses.replace(key, shade="gouraud")
         prog = self.program(key, feedback=True)
