@@ -27,8 +27,8 @@ from . import scenefile
 from .screen import Screen
 from .constants import (D3DCLEAR_TARGET, D3DCLEAR_ZBUFFER, D3DFMT_INDEX16, D3DTS_PROJECTION, D3DTS_VIEW,
                         D3DTS_WORLD, LIGHT_TYPES, PRIMITIVES, RENDER_STATES, TRANSFORMS, allowed)
-from .structs import (D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, as_float, from_model, fvf_format, fvf_name,
-                      model_fields)
+from .structs import (D3D9Warning, D3DLIGHT9, D3DMATERIAL9, D3DError, from_model, fvf_format, fvf_name, model_fields,
+                      number)
 
 MAX_DWORD = 0xFFFFFFFF
 
@@ -98,12 +98,6 @@ def _refuse(call: str, problem: Optional[rules.Problem], name) -> None:
     name for the model's field ("phi" -> "light.Phi"), with the entry appended."""
     if problem is not None:
         raise D3DError(call, problem.at(name(problem.field)), problem.message)
-
-
-def _float(call: str, argument: str, value) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise D3DError(call, argument, f"must be a number, got {type(value).__name__}")
-    return as_float(value)
 
 
 def _uint(call: str, argument: str, value, lo: int = 0, hi: int = MAX_DWORD) -> int:
@@ -310,7 +304,7 @@ class Device:
                 raise D3DError(call, "color", msg)
             clear = int(color)
         if flags & D3DCLEAR_ZBUFFER:
-            clear_z = _float(call, "z", z)
+            clear_z = number(call, "z", z)
             if (msg := rules.number_problem(clear_z, rules.CLEAR_Z)) is not None:
                 raise D3DError(call, "z", msg)
         self._clear = (clear, clear_z)

@@ -101,6 +101,14 @@ def _number(v) -> bool:
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
 
 
+def number(call: str, argument: str, value) -> float:
+    """A number argument as a float (a bool, a string or None refused, naming the argument); its value is
+    for d3d.rules to check."""
+    if not _number(value):
+        raise D3DError(call, argument, f"must be a number, got {type(value).__name__}")
+    return as_float(value)
+
+
 def model_fields(struct, model, call: str, argument: str, skip=("type",)) -> dict:
     """The struct's fields as the model's typed values, not yet checked against D3D9's rules (d3d.rules
     does that for both front ends): a colour as 4 floats, a number as a float. What is no number, or no
@@ -111,16 +119,11 @@ def model_fields(struct, model, call: str, argument: str, skip=("type",)) -> dic
             continue
         field, v, n = f"{argument}.{d3d9_name(f.name)}", getattr(struct, d3d9_name(f.name)), vector_length(model, f.name)
         if not n:
-            if not _number(v):
-                raise D3DError(call, field, f"must be a number, got {type(v).__name__}")
-            out[f.name] = as_float(v)
+            out[f.name] = number(call, field, v)
             continue
         if not isinstance(v, (tuple, list, np.ndarray)) or len(v) != n or np.ndim(v) != 1:
             raise D3DError(call, field, f"must be an array of {n} numbers, got {short(v)}")
-        for i, x in enumerate(v):
-            if not _number(x):
-                raise D3DError(call, f"{field}[{i}]", f"must be a number, got {type(x).__name__}")
-        out[f.name] = tuple(as_float(x) for x in v)
+        out[f.name] = tuple(number(call, f"{field}[{i}]", x) for i, x in enumerate(v))
     return out
 
 
