@@ -22,11 +22,10 @@ import numpy as np
 
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
-from .contexts import ContextError, make_current
+from .contexts import ContextError
 from ..plan.legacy import GLLight, LegacyDraw, gl_lights, legacy_draw, modelview, projection
-from .raster import apply_render_state, offscreen_framebuffer, polygon_mode_function, read_frame, release_framebuffer
 from ..plan.options import DrawOptions, drawing
-from .renderer import render_with_coverage
+from .raster import Offscreen, apply_render_state, polygon_mode_function
 
 GL = None                  # PyOpenGL's GL module, imported by the first LegacyRenderer (import_gl)
 GL_BGRA = 0x80E1
@@ -53,13 +52,12 @@ def _offset(draw: Draw, field: str) -> ctypes.c_void_p:
     return ctypes.c_void_p(draw.vertices.dtype.fields[field][1])
 
 
-class LegacyRenderer:
+class LegacyRenderer(Offscreen):
     """Draws scenes with GL's fixed-function pipeline on a compatibility-profile moderngl context."""
 
     def __init__(self, ctx: moderngl.Context):
         import_gl()
-        self.ctx = ctx
-        self._fbo = None
+        super().__init__(ctx)
         self.make_current()
         if b"Compatibility" not in GL.glGetString(GL.GL_VERSION):
             raise ContextError("the legacy path needs a compatibility-profile context, got "
@@ -67,23 +65,9 @@ class LegacyRenderer:
         ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION   # D3D9's flat rule: the first vertex
         self._polygon_mode = polygon_mode_function(ctx)
 
-    def make_current(self) -> None:
-        make_current(self.ctx)
-
     def variant_label(self, scene: Scene, draw) -> str:
         """What draws `draw` (the gallery names it): one fixed-function pipeline for every draw."""
         return "legacy GL fixed function"
-
-    def _framebuffer(self, size):
-        if self._fbo is None or self._fbo.size != size:
-            self._release_framebuffer()
-            self._fbo = offscreen_framebuffer(self.ctx, size)
-        return self._fbo
-
-    def _release_framebuffer(self) -> None:
-        if self._fbo is not None:
-            release_framebuffer(self._fbo)
-            self._fbo = None
 
     # --- state --------------------------------------------------------------------------------------
 
@@ -212,19 +196,6 @@ class LegacyRenderer:
                     b.release()
         self._polygon_mode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
         GL.glDisable(GL.GL_LIGHTING)
-
-    def read(self, scene: Scene) -> np.ndarray:
-        size = (scene.target.width, scene.target.height)
-        self.make_current()
-        return read_frame(self._framebuffer(size), size)
-
-    def render(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None) -> np.ndarray:
-        """One frame as (H, W, 4) uint8 RGBA, top row first."""
-        self.draw_frame(scene, options, draws=draws)
-        return self.read(scene)
-
-    def render_with_coverage(self, scene: Scene) -> tuple:
-        return render_with_coverage(self.render, scene)
 
     def release(self) -> None:
         self.make_current()

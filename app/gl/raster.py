@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import time
 from typing import Optional
 
 import moderngl
 import numpy as np
 
 from .. import d3d
-from .contexts import gl_proc_address
+from ..plan.options import DrawOptions
+from .contexts import gl_proc_address, make_current
 
 
 DEPTH_FUNCS = {"never": "0", "less": "<", "equal": "==", "lessequal": "<=", "greater": ">",
@@ -46,6 +48,59 @@ def read_frame(fbo, size) -> np.ndarray:
     flip is needed."""
     data = fbo.read(components=4, alignment=1)
     return np.frombuffer(data, dtype=np.uint8).reshape(size[1], size[0], 4).copy()
+
+
+def render_with_coverage(render, scene) -> tuple:
+    """(image, coverage (H, W) bool, ms): the frame `render(scene)` draws, and which pixels a draw wrote.
+
+    Nothing blends, so rendering twice with two clear colours that differ in every channel tells
+    them apart: a pixel that comes out the same both times was written by a draw. The first render
+    also compiles the shaders; the second, timed one gives the frame time."""
+    other = dataclasses.replace(scene, target=dataclasses.replace(scene.target,
+                                                                  clear=scene.target.clear ^ 0xFFFFFFFF))
+    first = render(other)
+    t0 = time.perf_counter()
+    img = render(scene)
+    ms = (time.perf_counter() - t0) * 1e3
+    return img, np.all(first == img, axis=2), ms
+
+
+class Offscreen:
+    """What both renderers share (the GLSL one and GL's fixed function): one context, one offscreen
+    target of the frame's size, and the frame read back. A subclass draws with draw_frame(scene, options,
+    draws=...)."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self._fbo = None
+
+    def make_current(self) -> None:
+        """Every public call starts here: the GL state a renderer sets belongs to its own context."""
+        make_current(self.ctx)
+
+    def _framebuffer(self, size):
+        if self._fbo is None or self._fbo.size != size:
+            self._release_framebuffer()
+            self._fbo = offscreen_framebuffer(self.ctx, size)
+        return self._fbo
+
+    def _release_framebuffer(self) -> None:
+        if self._fbo is not None:
+            release_framebuffer(self._fbo)
+            self._fbo = None
+
+    def read(self, scene) -> np.ndarray:
+        size = (scene.target.width, scene.target.height)
+        self.make_current()
+        return read_frame(self._framebuffer(size), size)
+
+    def render(self, scene, options: DrawOptions = DrawOptions(), *, draws=None) -> np.ndarray:
+        """One frame as (H, W, 4) uint8 RGBA, top row first."""
+        self.draw_frame(scene, options, draws=draws)
+        return self.read(scene)
+
+    def render_with_coverage(self, scene) -> tuple:
+        return render_with_coverage(self.render, scene)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import time
 from typing import Optional
 
 import moderngl
@@ -27,9 +26,8 @@ from ..scene import Draw, Scene, frame_draws
 from ..plan.options import DrawOptions, drawing
 from ..plan.variants import VariantKey, draw_variant, state_lights
 from .blocks import DRAW_BINDING, LIGHTS_BINDING, draw_block, lights_block
-from .contexts import make_current
-from .raster import (GL_FRONT_AND_BACK, POLYGON_MODES, RasterState, apply_raster_state, offscreen_framebuffer,
-                     polygon_mode_function, raster_state, read_frame, release_framebuffer)
+from .raster import (GL_FRONT_AND_BACK, POLYGON_MODES, Offscreen, RasterState, apply_raster_state,
+                     polygon_mode_function, raster_state)
 from .variants import assemble
 
 PRIMITIVE_MODES = {"trianglelist": moderngl.TRIANGLES, "trianglestrip": moderngl.TRIANGLE_STRIP,
@@ -73,21 +71,6 @@ def vertex_layout(draw: Draw, prog: moderngl.Program) -> list:
     return out
 
 
-def render_with_coverage(render, scene: Scene) -> tuple:
-    """(image, coverage (H, W) bool, ms): the frame `render(scene)` draws, and which pixels a draw wrote.
-
-    Nothing blends, so rendering twice with two clear colours that differ in every channel tells
-    them apart: a pixel that comes out the same both times was written by a draw. The first render
-    also compiles the shaders; the second, timed one gives the frame time."""
-    other = dataclasses.replace(scene, target=dataclasses.replace(scene.target,
-                                                                  clear=scene.target.clear ^ 0xFFFFFFFF))
-    first = render(other)
-    t0 = time.perf_counter()
-    img = render(scene)
-    ms = (time.perf_counter() - t0) * 1e3
-    return img, np.all(first == img, axis=2), ms
-
-
 @dataclasses.dataclass
 class UniformBuffer:
     """One uniform block's buffer and the bytes it holds now (written only when they change)."""
@@ -118,15 +101,14 @@ class Plan:
     steps: list
 
 
-class Renderer:
+class Renderer(Offscreen):
     """Draws scenes with one moderngl context; compiled variants are cached by their key."""
 
     def __init__(self, ctx: moderngl.Context):
-        self.ctx = ctx
+        super().__init__(ctx)
         self.programs: dict = {}
         self.compiles = 0
         self._sources: dict = {}           # program GL name -> (vertex, fragment) source as compiled
-        self._fbo = None
         self._static: dict = {}            # id(draw) -> (draw, (vbo, ibo)): static buffers
         self._streams: list = []           # per-draw upload: one (vbo, ibo) per position in the frame
         self._vaos: dict = {}              # (program, vbo, ibo) GL names -> VertexArray
@@ -142,10 +124,6 @@ class Renderer:
         self._varying_vec4s = min(int(info.get("GL_MAX_VERTEX_OUTPUT_COMPONENTS") or 64),
                                   int(info.get("GL_MAX_FRAGMENT_INPUT_COMPONENTS") or 64)) // 4 \
             if fragment_uniforms_gathered(info) else 0
-
-    def make_current(self) -> None:
-        """Every public call starts here: the state below belongs to this renderer's context."""
-        make_current(self.ctx)
 
     # --- programs ---------------------------------------------------------------------------------
 
@@ -293,15 +271,8 @@ class Renderer:
 
     def _release_framebuffer(self) -> None:
         if self._fbo is not None:
-            release_framebuffer(self._fbo)
-            self._fbo = None
-            self._plan = None
-
-    def _framebuffer(self, size):
-        if self._fbo is None or self._fbo.size != size:
-            self._release_framebuffer()
-            self._fbo = offscreen_framebuffer(self.ctx, size)
-        return self._fbo
+            self._plan = None                     # its steps draw into the target going away
+        super()._release_framebuffer()
 
     def plan_frame(self, scene: Scene, options: DrawOptions, draws, fbo, size) -> Plan:
         """The frame as a Plan: keys, programs, vertex arrays, raster states and block bytes per draw."""
@@ -381,19 +352,6 @@ class Renderer:
             self._polygon_mode(GL_FRONT_AND_BACK, POLYGON_MODES["solid"])
         if current is not None and current.provoking != moderngl.FIRST_VERTEX_CONVENTION:
             ctx.provoking_vertex = moderngl.FIRST_VERTEX_CONVENTION
-
-    def read(self, scene: Scene) -> np.ndarray:
-        size = (scene.target.width, scene.target.height)
-        self.make_current()
-        return read_frame(self._framebuffer(size), size)
-
-    def render(self, scene: Scene, options: DrawOptions = DrawOptions(), *, draws=None) -> np.ndarray:
-        """One frame as (H, W, 4) uint8 RGBA, top row first."""
-        self.draw_frame(scene, options, draws=draws)
-        return self.read(scene)
-
-    def render_with_coverage(self, scene: Scene) -> tuple:
-        return render_with_coverage(self.render, scene)
 
     def vertex_colors(self, scene: Scene, draw: Draw, options: DrawOptions = DrawOptions()):
         """Lit colour0 and colour1 of each vertex of `draw` (transform feedback), float32 (N, 4) each.

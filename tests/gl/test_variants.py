@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from app.d3d import FVF, RenderState
-from app.gl.renderer import Renderer, render_with_coverage
+from app.gl.raster import render_with_coverage
+from app.gl.renderer import Renderer
 from app.scene import load_scene, parse_scene
 from app.plan.variants import VariantKey
 from app.gl.variants import assemble
