@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 
 from ..files import shown
-from .common import (check_image_name, add_context_args, add_path_arg, add_size_args, check_output_file, check_reference_memory,
-                     open_renderer, scene_inputs, sized, warn, write_output_image)
+from .common import (add_context_args, add_path_arg, add_size_args, check_reference_memory, image_job, open_renderer,
+                     sized, warn, write_output_image)
 
 
 def register(subparsers) -> None:
@@ -40,13 +39,8 @@ def register(subparsers) -> None:
 
 def cmd_reference(args) -> int:
     from ..reference import render
-    from ..scene import frame_draws, load_scene
 
-    out = Path(args.output)
-    check_image_name(out)
-    scene = sized(load_scene(args.scene), args)
-    target = check_output_file(out, scene_inputs(scene))
-    draws = frame_draws(scene)
+    out, target, scene, draws = image_job(args)
     check_reference_memory(scene, draws)
     warn(scene, args, draws)
     t0 = time.perf_counter()

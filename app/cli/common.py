@@ -105,6 +105,18 @@ def check_image_name(path: Path, option: str = "-o") -> None:
         raise UsageError(str(e)) from None
 
 
+def image_job(args) -> tuple:
+    """What `render` and `reference` do before drawing, in this order: the output's name and suffix
+    checked before any work, the scene loaded at the size asked for, the output checked against the
+    files the scene reads, the frame's draws built once. (output, path to write, scene, draws)."""
+    from ..scene import frame_draws, load_scene
+    out = Path(args.output)
+    check_image_name(out)
+    scene = sized(load_scene(args.scene), args)
+    target = check_output_file(out, scene_inputs(scene))
+    return out, target, scene, frame_draws(scene)
+
+
 def write_output(path: Path, write, data) -> None:
     """write(path, data) (one of files' atomic writers), with a failure named after the output (not its
     temporary file)."""

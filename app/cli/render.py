@@ -11,8 +11,8 @@ from typing import Optional
 from ..plan.options import UPLOADS, DrawOptions
 from ..resources import SCENE_DIR, shipped_scenes
 from ..files import shown
-from .common import (check_image_name, UsageError, add_context_args, add_path_arg, add_size_args, check_output_file,
-                     make_output_dir, open_renderer, scene_inputs, sized, warn, write_output_image)
+from .common import (UsageError, add_context_args, add_path_arg, add_size_args, image_job, make_output_dir,
+                     open_renderer, scene_inputs, sized, warn, write_output_image)
 from .web import write_page
 
 
@@ -46,13 +46,7 @@ def register(sub) -> None:
 
 
 def cmd_render(args) -> int:
-    from ..scene import frame_draws, load_scene
-
-    out = Path(args.output)
-    check_image_name(out)
-    scene = sized(load_scene(args.scene), args)
-    target = check_output_file(out, scene_inputs(scene))
-    draws = frame_draws(scene)       # built once: for the diagnostics and for the frame
+    out, target, scene, draws = image_job(args)      # the draws: for the diagnostics and for the frame
     warn(scene, args, draws)
     _, renderer = open_renderer(args)
     img = renderer.render(scene, DrawOptions(upload=args.upload), draws=draws)
