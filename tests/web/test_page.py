@@ -32,7 +32,9 @@ from app.web import build_page
 
 from chromium import CHROMIUM, Browser
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (Debian: apt-get install chromium)")
+# Every test here drives a headless Chromium (a subprocess, about a second a page): slow, for make test-fast.
+pytestmark = [pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (Debian: apt-get install chromium)"),
+              pytest.mark.slow]
 
 SCENES = ROOT / "assets" / "scenes"
 MAX_DIFF = 2
