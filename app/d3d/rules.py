@@ -101,8 +101,9 @@ def as_float(x) -> float:
 
 
 def short(v) -> str:
-    """A value as a message shows it: its repr, cut at 40 characters."""
-    s = repr(v)
+    """A value as a one-line message shows it: its repr on one line (a NumPy array's has newlines), cut at
+    40 characters."""
+    s = " ".join(repr(v).split())
     return s if len(s) <= 40 else s[:37] + "..."
 
 

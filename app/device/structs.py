@@ -121,7 +121,7 @@ def model_fields(struct, model, call: str, argument: str, skip=("type",)) -> dic
         if not n:
             out[f.name] = number(call, field, v)
             continue
-        if not isinstance(v, (tuple, list, np.ndarray)) or len(v) != n or np.ndim(v) != 1:
+        if not isinstance(v, (tuple, list, np.ndarray)) or np.ndim(v) != 1 or len(v) != n:
             raise D3DError(call, field, f"must be an array of {n} numbers, got {short(v)}")
         out[f.name] = tuple(number(call, f"{field}[{i}]", x) for i, x in enumerate(v))
     return out

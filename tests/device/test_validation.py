@@ -173,6 +173,10 @@ CASES = [
     # ValueError with no call or field named, or "5" taken as 5)
     ("range_as_a_string", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Range": "5"})),
      "SetLight: light.Range: must be a number, got str"),
+    ("colour_as_a_0d_array", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Diffuse": np.float32(1.0)})),
+     "SetLight: light.Diffuse: must be an array of 4 numbers"),
+    ("position_as_a_column", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Position": np.zeros((3, 1))})),
+     "SetLight: light.Position: must be an array of 3 numbers"),
     ("colour_component_as_a_string", None, lambda d: d.SetLight(1, D3DLIGHT9(**{**SPOT, "Diffuse": (1, "x", 1, 1)})),
      "SetLight: light.Diffuse[1]: must be a number, got str"),
     ("material_power_as_a_bool", None, lambda d: d.SetMaterial(D3DMATERIAL9(Power=True)),
