@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import functools
+import re
 from dataclasses import fields, make_dataclass
 
 import numpy as np
@@ -24,6 +25,7 @@ class D3DError(Exception):
     """What D3D9 answers with D3DERR_INVALIDCALL: one line naming the call, the argument and the rule."""
 
     def __init__(self, call: str, argument: str, message: str, hresult: int = D3DERR_INVALIDCALL):
+        message = re.sub(r"\s*\n\s*", " ", message)      # a value's repr (a NumPy array's) on one line
         self.call, self.argument, self.message, self.hresult = call, argument, message, hresult
         super().__init__(f"{call}: {argument}: {message}" if argument else f"{call}: {message}")
 

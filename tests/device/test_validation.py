@@ -222,6 +222,10 @@ CASES = [
     ("clear_no_flags", None, lambda d: d.Clear(0, None, 0, 0, 1.0, 0), "Clear: flags: "),
     ("clear_stencil_without_stencil_buffer", None, lambda d: d.Clear(0, None, 4, 0, 1.0, 0), "Clear: flags: "),
     ("clear_z_above_1", None, lambda d: d.Clear(0, None, d3d9.D3DCLEAR_ZBUFFER, 0, 1.5, 0), "Clear: z: "),
+    # a NumPy array where a number belongs: its repr has newlines, the message none
+    ("clear_colour_as_a_column", None, lambda d: d.Clear(0, None, d3d9.D3DCLEAR_TARGET, np.ones((2, 1), int), 1.0, 0),
+     "Clear: color: must be a D3DCOLOR integer 0x00000000..0xFFFFFFFF, got array([[1], [1]])"),
+    ("light_enable_with_an_array", None, lambda d: d.LightEnable(0, np.ones((2, 2))), "LightEnable: enable: "),
     ("clear_colour_negative", None, lambda d: d.Clear(0, None, d3d9.D3DCLEAR_TARGET, -1, 1.0, 0), "Clear: color: "),
     ("partial_clear_after_draws", lambda d: (d.BeginScene(), dp()(d)),
      lambda d: d.Clear(0, None, d3d9.D3DCLEAR_TARGET, 0, 1.0, 0), "Clear: flags: after draws"),
