@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..d3d import Light, LightSlot, Material
+from ..d3d import Light, LightSlot
 from ..plan.options import DrawOptions
 from ..resources import SCENE_DIR
 from ..scene import Block, Draw, HeightField, Scene, block_draw, frame_draws, load_scene

@@ -18,7 +18,6 @@ from __future__ import annotations
 import ctypes
 
 import moderngl
-import numpy as np
 
 from .. import d3d
 from ..scene import Draw, Scene, frame_draws
