@@ -137,7 +137,8 @@ def lights_block(lights: list) -> bytes:
         w[b + f["diffuse"]: b + f["diffuse"] + 4] = L.diffuse
         w[b + f["specular"]: b + f["specular"] + 4] = L.specular
         w[b + f["ambient"]: b + f["ambient"] + 4] = L.ambient
-        w[b + f["position"]: b + f["position"] + 3] = v.position
+        if L.type != "directional":   # D3D9 ignores a directional light's Position (its View may overflow it)
+            w[b + f["position"]: b + f["position"] + 3] = v.position
         w[b + f["range"]] = L.range
         w[b + f["direction"]: b + f["direction"] + 3] = v.direction
         w[b + f["falloff"]] = L.falloff

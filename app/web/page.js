@@ -402,7 +402,7 @@
       const b = k * L.light_words;
       f.set(s.rec, b);
       if (s.view) {
-        f.set(s.view[0], b + LF.position);
+        if (s.type !== "directional") f.set(s.view[0], b + LF.position);   // as lights_block: unused there
         f.set(s.view[1], b + LF.direction);
       }
       ints[L.lights_types + k] = type;

@@ -13,7 +13,7 @@ import string
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from app import d3d
@@ -234,8 +234,11 @@ def check_drawable(scene: Scene) -> None:
             assert _f32_finite(d3d.normal_matrix(wv)), draw.where
     assert _f32_finite(scene.projection)
     assert len(scene.enabled_lights) <= d3d.MAX_ACTIVE_LIGHTS
-    # the Lights block as the GPU gets it (its few integers read as float32 are tiny, finite numbers)
-    block = np.frombuffer(lights_block(slot_order(d3d.view_lights(scene.lights, scene.view))), dtype="<f4")
+    # the Lights block as the GPU gets it (its few integers read as float32 are tiny, finite numbers): the
+    # uber variant's lights, every enabled one but those the View left adding nothing (a position beyond
+    # float32 in view space), which never reach a shader (app/d3d/lights.py)
+    lights = [v for v in slot_order(d3d.view_lights(scene.lights, scene.view)) if not v.adds_nothing]
+    block = np.frombuffer(lights_block(lights), dtype="<f4")
     assert _f32_finite(block)
 
 
@@ -247,6 +250,14 @@ def _one_line_naming_the_file(e: SceneError) -> None:
 @pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(spoiled(scene_tables))
+# found by this test: a View that takes a point light's position beyond float32 (the light is lost in
+# view space, adds nothing and is left out of every variant, so no inf reaches the Lights block)
+@example({"transform": {"view": [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]},
+          "light": [{"type": "point", "index": 0, "attenuation2": 1.0, "position": [0.0, 3e38, 0.0]}]})
+# and a directional light whose (unused) Position that View takes beyond float32: D3D9 ignores it, and so
+# does the Lights block (bug: an inf in the block, read by no shader but there all the same)
+@example({"transform": {"view": [[0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]},
+          "light": [{"type": "directional", "index": 0, "direction": [0.0, 0.0, 1.0], "position": [3e38, 0.0, 0.0]}]})
 def test_loader_gives_scene_or_scene_error(data):
     try:
         scene = parse_scene(data, SCENE_PATH)
